@@ -1,8 +1,14 @@
 """Supervisor: decides each tick whether the operation may go on, and if not, why it stopped.
 
 Checks, in order of precedence: invalid inputs (NaN/inf), stale inputs, the force and moment
-limits, the path-length goal, and stall (the hand still while the force is high: end of travel
-or a locked mechanism). A stop latches until :meth:`Supervisor.reset`.
+limits, the path-length goal, and stall (the hand still while the force is high and no longer
+rising: the controller is blocked, e.g. by the robot's own limits). A stop latches until
+:meth:`Supervisor.reset`.
+
+A hand that is still while the force keeps rising is not stalled: that is the attractor loading
+a latch (eq. 1: the force grows at K·v_d while the hand is held), and with the initial direction
+off by θ a latch of F needs a force of about F / cos θ along d0 (80 N for 40 N at 60°). A locked
+mechanism or an end stop ends at the force limit instead.
 
 What a stop means is up to the caller; :class:`pliant.control.controller.WholeBodyController`
 holds the hand compliant (attractor halted, admittance still yielding) for a force limit, goal or
@@ -52,9 +58,10 @@ class SupervisorParams:
         force_limit_n: stop when the contact force norm exceeds this [N], > 0.
         torque_limit_nm: stop when the contact moment norm exceeds this [N·m], > 0.
         stall_speed_m_s: the hand counts as still below this filtered speed [m/s], > 0.
-        stall_force_n: a still hand counts as stalled only while the force exceeds this [N].
-            Keep it above the largest break-away force expected, or the latch phase of a
-            stiff mechanism reads as a stall.
+        stall_force_n: a still hand counts as stalled only while the force exceeds this [N],
+            ≥ 0.
+        stall_force_rise_n: ... and only while the force rises by less than this within
+            ``stall_time_s`` [N], ≥ 0: a force still rising is a latch being loaded.
         stall_time_s: how long the hand must be stalled before stopping [s], > 0.
         path_length_goal_m: stop once the hand has travelled this far along its filtered
             path [m]; None means no goal.
@@ -65,6 +72,7 @@ class SupervisorParams:
     torque_limit_nm: float = 10.0
     stall_speed_m_s: float = 0.002
     stall_force_n: float = 45.0
+    stall_force_rise_n: float = 2.0
     stall_time_s: float = 2.0
     path_length_goal_m: float | None = None
     max_input_age_s: float = 0.005
@@ -81,6 +89,11 @@ class SupervisorParams:
         )
         object.__setattr__(
             self, "stall_force_n", _checks.non_negative("stall_force_n", self.stall_force_n)
+        )
+        object.__setattr__(
+            self,
+            "stall_force_rise_n",
+            _checks.non_negative("stall_force_rise_n", self.stall_force_rise_n),
         )
         object.__setattr__(
             self, "stall_time_s", _checks.positive("stall_time_s", self.stall_time_s)
@@ -115,6 +128,7 @@ class Supervisor:
         """Back to running, path length and stall timer at zero."""
         self.path_length_m = 0.0
         self._stall_time_s = 0.0
+        self._stall_force_n = 0.0  # the force when the current stall window began [N]
         self._state = SupervisorState(Status.RUNNING, "", 0.0)
 
     @property
@@ -182,12 +196,15 @@ class Supervisor:
                 Status.GOAL_REACHED, f"path length {self.path_length_m:.3f} m reached"
             )
         if speed < p.stall_speed_m_s and force > p.stall_force_n:
+            if self._stall_time_s == 0.0 or force > self._stall_force_n + p.stall_force_rise_n:
+                self._stall_time_s = 0.0  # a new window (the force still rises: loading)
+                self._stall_force_n = force
             self._stall_time_s += dt
             if self._stall_time_s >= p.stall_time_s:
                 return self._stop(
                     Status.STALLED,
                     f"hand still (< {p.stall_speed_m_s * 1e3:.1f} mm/s) for "
-                    f"{self._stall_time_s:.1f} s at {force:.1f} N",
+                    f"{self._stall_time_s:.1f} s at {force:.1f} N, not rising",
                 )
         else:
             self._stall_time_s = 0.0

@@ -30,7 +30,7 @@ BASE_JOINTS: tuple[str, ...] = ("base_x", "base_y", "base_yaw")
 ARM_JOINTS: tuple[str, ...] = tuple(f"arm_{i}" for i in range(1, 8))
 JOINTS: tuple[str, ...] = BASE_JOINTS + ARM_JOINTS  # the order of q
 
-BASE_ACTUATORS: tuple[str, ...] = ("base_x_vel", "base_y_vel", "base_yaw_vel")  # velocity servos
+BASE_ACTUATORS: tuple[str, ...] = ("base_x_vel", "base_y_vel", "base_yaw_vel")  # take velocities
 ARM_ACTUATORS: tuple[str, ...] = tuple(f"arm_{i}_motor" for i in range(1, 8))  # torque, gear 1
 
 BASE_BODY = "base"

@@ -269,6 +269,7 @@ class World:
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._robot_bodies = self._subtree(self.model.body(BASE_BODY).id)
+        self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._scratch = _Scratch()
         self._views = _Views(self.data, self)
         self._gravity_model = robot_model()
@@ -391,6 +392,8 @@ class World:
         push on the handle, the F/T noise generator re-seeded."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.robot.qpos_adr] = self.q_start
+        # The base servos hold the pose they integrate their velocity command into.
+        self.data.act[self._base_act] = self.q_start[:N_BASE]
         # At rest means in equilibrium: the motors already hold the arm's weight, so the first
         # F/T reading (the one a controller tares with) is that of a robot at rest.
         self.data.ctrl[self.robot.arm_actuator_ids] = self.gravity_torque(self.q_start)

@@ -67,6 +67,28 @@ def test_stall_needs_stillness_and_force_for_the_set_time():
     assert "still" in state.reason
 
 
+def test_a_still_hand_under_a_rising_force_is_loading_a_latch_not_stalled():
+    params = SupervisorParams(stall_force_n=30.0, stall_time_s=1.0, stall_force_rise_n=2.0)
+    sup = Supervisor(params)
+    # The attractor loading a held latch: 40 N rising at K·v_d = 3 N/s for 10 s.
+    for k in range(10_000):
+        state = sup.step(1e-3, wrench((40.0 + 3e-3 * k, 0.0, 0.0)), STILL)
+        assert state.status is Status.RUNNING
+    # The force levels off (here at 70 N): a stall within the 1 s window (which began at the
+    # last 2 N of rise).
+    assert run(sup, 1.0, wrench((70.0, 0.0, 0.0)), STILL).status is Status.STALLED
+
+
+def test_a_force_rising_slower_than_the_threshold_still_stalls():
+    params = SupervisorParams(stall_force_n=30.0, stall_time_s=1.0, stall_force_rise_n=2.0)
+    sup = Supervisor(params)
+    statuses = [
+        sup.step(1e-3, wrench((40.0 + 1e-3 * k, 0.0, 0.0)), STILL).status for k in range(1100)
+    ]
+    assert statuses[900] is Status.RUNNING  # 1 N/s: under 2 N within the 1 s window
+    assert statuses[-1] is Status.STALLED
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_inputs_stop_without_holding_compliant(bad):
     for signals in ((wrench((bad, 0.0, 0.0)), MOVING), (wrench(), np.array([0.0, bad, 0.0]))):
@@ -96,6 +118,7 @@ def test_rejects_bad_parameters():
         ("torque_limit_nm", -1.0),
         ("stall_speed_m_s", 0.0),
         ("stall_force_n", -1.0),
+        ("stall_force_rise_n", -0.1),
         ("stall_time_s", math.nan),
         ("path_length_goal_m", 0.0),
         ("max_input_age_s", 0.0),

@@ -11,6 +11,7 @@ from pliant.sim.robot import (
     ARM_ACTUATORS,
     ARM_JOINTS,
     BASE_ACTUATORS,
+    BASE_BODY,
     BASE_JOINTS,
     FT_SITE,
     GRASP_SITE,
@@ -173,10 +174,31 @@ def test_gravity_compensation_holds_the_posture(
 def test_base_servos_track_velocity_commands(model: mujoco.MjModel, idx: RobotIndices) -> None:
     data = _at(model, Q_ARM_READY)
     data.ctrl[idx.base_actuator_ids] = idx.base_velocity_limit * [1, -1, 1]
-    for _ in range(300):
+    for _ in range(1000):
         data.ctrl[idx.arm_actuator_ids] = data.qfrc_bias[idx.dof_adr[3:]]
         mujoco.mj_step(model, data)
     np.testing.assert_allclose(data.qvel[idx.dof_adr[:3]], [0.5, -0.5, 1.0], rtol=0.02)
+
+
+def test_base_servos_hold_their_command_under_a_steady_load(
+    model: mujoco.MjModel, idx: RobotIndices
+) -> None:
+    # An arm pushing a latch loads the base: 50 N back along x and 30 N m about z, while the
+    # base is commanded forward at 2 cm/s. It must keep to the integrated command (no slip).
+    data = _at(model, Q_ARM_READY)
+    base = model.body(BASE_BODY).id
+    data.ctrl[idx.base_actuator_ids] = (0.02, 0.0, 0.0)
+    for _ in range(3000):
+        data.ctrl[idx.arm_actuator_ids] = data.qfrc_bias[idx.dof_adr[3:]]
+        data.xfrc_applied[base] = (-50.0, 0.0, 0.0, 0.0, 0.0, 30.0)
+        mujoco.mj_step(model, data)
+    x, y, yaw = data.qpos[idx.qpos_adr[:3]]
+    # 3 s at 2 cm/s, less a constant lag (kv u + load) / kp = 3 mm; a slipping servo
+    # (force = kv (u - v)) would lose 50 N / kv = 1 cm/s, 3 cm here.
+    assert x == pytest.approx(0.06, abs=4e-3)
+    np.testing.assert_allclose(data.qvel[idx.dof_adr[:3]], (0.02, 0.0, 0.0), atol=2e-4)
+    assert abs(y) < 1e-3
+    assert abs(yaw) < 3e-3
 
 
 # --- F/T sensor ------------------------------------------------------------------------------

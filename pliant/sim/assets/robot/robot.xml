@@ -7,8 +7,8 @@
   with the world at q = 0, where the arm points straight forward (+x) at shoulder height.
 
   Joints (q = (x, y, yaw, q_arm), docs/conventions.md):
-    base_x, base_y  slides along world x and y, unbounded      velocity actuators, 0.5 m/s
-    base_yaw        hinge about world z, unbounded             velocity actuator, 1.0 rad/s
+    base_x, base_y  slides along world x and y, unbounded      velocity-command servos, 0.5 m/s
+    base_yaw        hinge about world z, unbounded             velocity-command servo, 1.0 rad/s
     arm_1  shoulder pitch   +: raises the arm                  [-1.7, 1.6] rad   80 N m
     arm_2  shoulder yaw     +: swings the arm inwards (+y)     [-1.4, 1.0] rad   80 N m
     arm_3  upper-arm roll   about the upper arm                [-2.0, 2.0] rad   60 N m
@@ -54,14 +54,24 @@
         <geom group="3" material="collision"/>
       </default>
 
-      <!-- Base: velocity-servoed drives; the damping stands for rolling resistance. -->
+      <!-- Base: drives that take a velocity command and hold it under load, like the wheel
+           servos of an omnidirectional platform (PI on wheel speed): an `intvelocity`
+           actuator integrates the command into a reference pose (its activation) and servos
+           the joint onto it, force = kp (∫u dt − q) − kv q̇. A plain velocity servo
+           (force = kv (u − q̇)) slips under a steady load: the 40 N an arm pushes a latch
+           with at 0.8 m from the base centre turned the base back at 0.03 rad/s and capped the
+           force the hand could build. Here 50 N moves the base 1 mm, 30 N m turns it
+           1.5 mrad; the damping stands for rolling resistance. The world sets the
+           activations to the base pose whenever it places the robot. -->
       <default class="base_slide">
         <joint type="slide" damping="20"/>
-        <velocity kv="5000" ctrlrange="-0.5 0.5" forcerange="-600 600"/>
+        <intvelocity kp="50000" kv="5000" actrange="-1000 1000" ctrlrange="-0.5 0.5"
+                     forcerange="-600 600"/>
       </default>
       <default class="base_hinge">
         <joint type="hinge" damping="5"/>
-        <velocity kv="1000" ctrlrange="-1 1" forcerange="-300 300"/>
+        <intvelocity kp="20000" kv="1000" actrange="-1000 1000" ctrlrange="-1 1"
+                     forcerange="-300 300"/>
       </default>
 
       <!-- Arm: harmonic-drive-like joints; armature = reflected rotor inertia [kg m^2]. -->
@@ -206,9 +216,9 @@
   </worldbody>
 
   <actuator>
-    <velocity name="base_x_vel" class="base_slide" joint="base_x"/>
-    <velocity name="base_y_vel" class="base_slide" joint="base_y"/>
-    <velocity name="base_yaw_vel" class="base_hinge" joint="base_yaw"/>
+    <intvelocity name="base_x_vel" class="base_slide" joint="base_x"/>
+    <intvelocity name="base_y_vel" class="base_slide" joint="base_y"/>
+    <intvelocity name="base_yaw_vel" class="base_hinge" joint="base_yaw"/>
     <motor name="arm_1_motor" class="shoulder" joint="arm_1"/>
     <motor name="arm_2_motor" class="shoulder" joint="arm_2"/>
     <motor name="arm_3_motor" class="upper_arm_roll" joint="arm_3"/>
