@@ -166,6 +166,22 @@ def read_bench(
     return plan, records
 
 
+def failure_conditions(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """What made a trial hard, from its described spec (``TrialSpec.describe()``).
+
+    ``breakaway_force_n`` (None without a latch), ``d0_error_deg``, and
+    ``breakaway_push_n``: the force along d0 that breaks the latch away, ``F / cos θ`` — while
+    the latch holds, the attractor pushes along d0 and only the component along the path
+    counts (None without a latch). Above the supervisor's force limit, no method that pushes
+    along d0 until the mechanism moves can open the trial within that limit.
+    """
+    latch = spec["mechanism"].get("latch")
+    force = None if latch is None else float(latch["breakaway_force_n"])
+    error = float(spec["d0_error_deg"])
+    push = None if force is None else force / max(np.cos(np.radians(error)), 1e-9)
+    return {"breakaway_force_n": force, "d0_error_deg": error, "breakaway_push_n": push}
+
+
 def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     """Summarize the benchmark of ``out_dir``: ``summary.json``, ``summary.md`` and the plots.
 
@@ -176,7 +192,7 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
 
     Returns:
         ``{"suite": ..., "methods": {method: {stats..., "families": {family: stats}}},
-        "failures": [{"method", "trial", "outcome", "reason"}]}``.
+        "failures": [{"method", "trial", "outcome", "reason", **failure_conditions}]}``.
     """
     out = Path(out_dir)
     plan, records = read_bench(out)
@@ -200,6 +216,7 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
                 "trial": record["trial"],
                 "outcome": record["result"]["outcome"],
                 "reason": record["result"]["reason"],
+                **failure_conditions(record["spec"]),
             }
             for record in chosen
             if record["result"]["outcome"] != "opened"
@@ -262,10 +279,21 @@ def markdown(summary: Mapping[str, Any]) -> str:
         for name in methods:
             own = [failure for failure in failures if failure["method"] == name]
             for failure in own[:FAILURES_SHOWN]:
-                text += f"- {name}/{failure['trial']}: {failure['outcome']} ({failure['reason']})\n"
+                text += f"- {name}/{failure['trial']}: {failure['outcome']} ({failure['reason']}); "
+                text += _conditions(failure) + "\n"
             if len(own) > FAILURES_SHOWN:
                 text += f"- {name}: … and {len(own) - FAILURES_SHOWN} more ({SUMMARY_JSON})\n"
     return text
+
+
+def _conditions(failure: Mapping[str, Any]) -> str:
+    text = f"d0 {failure['d0_error_deg']:.0f}° off"
+    if failure["breakaway_force_n"] is None:
+        return text + ", no latch"
+    return (
+        text + f", latch {failure['breakaway_force_n']:.0f} N "
+        f"(≈ {failure['breakaway_push_n']:.0f} N along d0)"
+    )
 
 
 # ------------------------------------------------------------------------------- plots
