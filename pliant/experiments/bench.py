@@ -169,14 +169,15 @@ def read_bench(
 def failure_conditions(spec: Mapping[str, Any]) -> dict[str, Any]:
     """What made a trial hard, from its described spec (``TrialSpec.describe()``).
 
-    ``breakaway_force_n`` (None without a latch), ``d0_error_deg``, and
+    ``breakaway_force_n`` (None without a latch, or one of 0 N), ``d0_error_deg``, and
     ``breakaway_push_n``: the force along d0 that breaks the latch away, ``F / cos θ`` — while
     the latch holds, the attractor pushes along d0 and only the component along the path
     counts (None without a latch). Above the supervisor's force limit, no method that pushes
     along d0 until the mechanism moves can open the trial within that limit.
     """
     latch = spec["mechanism"].get("latch")
-    force = None if latch is None else float(latch["breakaway_force_n"])
+    force = float(latch["breakaway_force_n"]) if latch else 0.0
+    force = force if force > 0.0 else None  # a break-away of 0 N is no latch
     error = float(spec["d0_error_deg"])
     push = None if force is None else force / max(np.cos(np.radians(error)), 1e-9)
     return {"breakaway_force_n": force, "d0_error_deg": error, "breakaway_push_n": push}

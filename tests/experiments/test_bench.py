@@ -148,6 +148,8 @@ def test_failure_conditions_give_the_push_along_d0_that_breaks_the_latch() -> No
     assert conditions["breakaway_push_n"] == pytest.approx(80.0)  # 40 N / cos 60°
     free = failure_conditions({"mechanism": {"latch": None}, "d0_error_deg": 10.0})
     assert free["breakaway_force_n"] is None and free["breakaway_push_n"] is None
+    spec["mechanism"]["latch"]["breakaway_force_n"] = 0.0  # how the suites draw "no latch"
+    assert failure_conditions(spec)["breakaway_push_n"] is None
 
 
 def test_a_directory_of_another_suite_is_refused(tmp_path: Path, trials: list) -> None:
