@@ -52,3 +52,23 @@ def test_without_projection_the_perpendicular_force_persists():
     # Both estimates converge: the persistent force is not an estimation error.
     assert runs[False].metrics["final_direction_error_deg"] < 10.0
     assert math.isfinite(runs[True].metrics["final_direction_error_deg"])
+
+
+def test_a_strong_latch_far_off_d0_is_pushed_open_with_f_over_cos_theta():
+    """38 N latch, d0 55° off: breaking it takes about 38 / cos 55° = 66 N along d0.
+
+    The base must hold its pose under the arm's reaction and the supervisor must not call the
+    loading of the latch a stall (with slipping base servos and no rise condition in the stall
+    rule this trial stalled at 60 N).
+    """
+    spec = TrialSpec(
+        drawer(breakaway_force_n=38.0),
+        v_d_m_s=0.035,
+        window_s=0.5,
+        d0_error_rad=math.radians(55.0),
+        seed=15,
+    )
+    result = run_trial(spec)
+    assert result.outcome == "opened", result.reason
+    assert 60.0 < result.metrics["peak_force_n"] < 75.0
+    assert result.metrics["persistent_f_perp_n"] < 1.0
