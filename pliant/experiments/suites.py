@@ -19,8 +19,9 @@ limits and a bottom-hinged one runs the elbow into the torso at 45–55°, short
 must open.
 
 **Reachability redraw.** Each trial's World is built once at generation time. When the arm
-cannot be posed on the handle (:class:`pliant.sim.world.PlacementError`) or the robot starts in
-contact with the furniture, the placement is drawn again from the same stream, up to
+cannot be posed on the handle (:class:`pliant.sim.world.PlacementError`), the robot starts in
+contact with the furniture, or the arm starts closer than :data:`START_CLEARANCE_M` to the
+robot's own base or torso, the placement is drawn again from the same stream, up to
 :data:`PLACEMENT_ATTEMPTS` times, then the mechanism with new placements, up to
 :data:`MECHANISM_ATTEMPTS` times. This keeps every trial a fair test of the controller, but it
 biases the suite towards set-ups the robot can reach (fewer low drawers, fewer close stances
@@ -77,6 +78,12 @@ DOOR_RANGE_RAD = (1.6, 2.2)  # end stop (the goal is 80° = 1.40 rad)
 DOOR_LATCH_ZONE_RAD = (0.02, 0.04)
 
 # --- both
+START_CLEARANCE_M = 0.02
+"""Least distance between the arm and the robot's base or torso at the start [m]. The
+whole-body IK does not avoid self-collision (nor does the paper's), and set-ups that started
+with the elbow 9–10 mm from the torso touched it within 0.13 s, whatever the method (`standard`
+drawer-0081 and drawer-0150 before this rule): a test of the stance, not of the controllers."""
+
 LATCH_PROBABILITY = 0.75  # mechanisms with a break-away latch; the others have none
 BREAKAWAY_N = (5.0, 40.0)  # its break-away force at the handle [N]
 HANDLE_STANDOFF_M = (0.025, 0.045)  # bar centre to the front face [m]
@@ -225,12 +232,13 @@ def draw_placement(rng: np.random.Generator) -> Placement:
 
 
 def reachable(mechanism: Mechanism, placement: Placement) -> bool:
-    """Whether the arm can be posed on the handle from ``placement``, touching nothing."""
+    """Whether the arm can be posed on the handle from ``placement``, touching nothing, with
+    the arm at least :data:`START_CLEARANCE_M` from the robot's base and torso."""
     try:
         world = World(mechanism, placement)
     except PlacementError:
         return False
-    return not world.collisions()
+    return not world.collisions() and world.self_clearance_m() >= START_CLEARANCE_M
 
 
 def draw_trial(seed: int, index: int) -> SuiteTrial:

@@ -34,6 +34,8 @@ BASE_ACTUATORS: tuple[str, ...] = ("base_x_vel", "base_y_vel", "base_yaw_vel")  
 ARM_ACTUATORS: tuple[str, ...] = tuple(f"arm_{i}_motor" for i in range(1, 8))  # torque, gear 1
 
 BASE_BODY = "base"
+TORSO_BODY = "torso"
+UPPER_ARM_BODY = "link3"  # the first arm body past the shoulder, with the upper-arm geom
 GRIPPER_BODY = "gripper"  # the tool side of the F/T sensor
 GRASP_SITE = "grasp"  # x: approach, y: finger closing direction, z: along the grasped bar
 FT_SITE = "ft_sensor"  # at the mounting flange, same orientation as the grasp site

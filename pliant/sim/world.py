@@ -41,6 +41,8 @@ from pliant.sim.robot import (
     GRIPPER_BODY,
     JOINTS,
     Q_ARM_READY,
+    TORSO_BODY,
+    UPPER_ARM_BODY,
     RobotIndices,
     load_robot_spec,
     robot_model,
@@ -158,6 +160,9 @@ class GroundTruth(NamedTuple):
 
 _SITE = mujoco.mjtObj.mjOBJ_SITE
 
+SELF_CLEARANCE_CAP_M = 0.10
+"""The largest distance :meth:`World.self_clearance_m` reports [m] (beyond it, it says this)."""
+
 
 class _Scratch:
     """Buffers reused by the per-step grasp computation (outputs of MuJoCo's C helpers)."""
@@ -169,6 +174,7 @@ class _Scratch:
         self.quat_handle = np.empty(4)
         self.rot_local = np.empty(3)
         self.raw = np.empty(6)
+        self.fromto = np.empty(6)  # mj_geomDistance's witness points
 
 
 class _Views:
@@ -269,6 +275,7 @@ class World:
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._robot_bodies = self._subtree(self.model.body(BASE_BODY).id)
+        self._self_pairs = self._arm_body_pairs()
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._scratch = _Scratch()
         self._views = _Views(self.data, self)
@@ -293,6 +300,18 @@ class World:
             if parents[body] in bodies:
                 bodies.add(body)
         return frozenset(bodies)
+
+    def _arm_body_pairs(self) -> tuple[tuple[int, int], ...]:
+        """(arm geom, base or torso geom) collision-geom pairs, for :meth:`self_clearance_m`."""
+        model = self.model
+        arm = self._subtree(model.body(UPPER_ARM_BODY).id)
+        body = {model.body(BASE_BODY).id, model.body(TORSO_BODY).id}
+        colliding = [
+            g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]
+        ]
+        arm_geoms = [g for g in colliding if model.geom_bodyid[g] in arm]
+        body_geoms = [g for g in colliding if model.geom_bodyid[g] in body]
+        return tuple((a, b) for a in arm_geoms for b in body_geoms)
 
     def _place(self) -> np.ndarray:
         """Base pose from the placement, arm posed on the handle by IK; returns q (10,).
@@ -563,6 +582,22 @@ class World:
             collisions=self.collisions(),
             q=self.data.qpos[self.robot.qpos_adr].copy(),
         )
+
+    def self_clearance_m(self) -> float:
+        """Ground truth: the smallest distance between the arm (upper arm to gripper) and the
+        robot's base or torso [m], at most :data:`SELF_CLEARANCE_CAP_M` (≤ 0 in contact).
+
+        The whole-body IK does not avoid self-collision (the paper has no such term), so a
+        trial that starts with the elbow a few millimetres from the torso can touch it in the
+        first tenth of a second; :func:`pliant.experiments.suites.reachable` asks for more.
+        """
+        model, data = self.model, self.data
+        fromto = self._scratch.fromto
+        clearance = SELF_CLEARANCE_CAP_M
+        for arm_geom, body_geom in self._self_pairs:
+            distance = mujoco.mj_geomDistance(model, data, arm_geom, body_geom, clearance, fromto)
+            clearance = min(clearance, distance)
+        return clearance
 
     def collisions(self) -> tuple[tuple[str, str], ...]:
         """Geom pairs in contact where the robot touches itself or anything else."""

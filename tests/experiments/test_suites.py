@@ -72,6 +72,7 @@ def test_every_smoke_trial_builds_a_world_touching_nothing(
     for trial in smoke:
         world = World(trial.spec.mechanism, trial.spec.placement, seed=trial.spec.seed)
         assert world.collisions() == ()
+        assert world.self_clearance_m() >= suites.START_CLEARANCE_M
         assert trial.mechanism_draws >= 1 and trial.placement_draws >= 1
 
 

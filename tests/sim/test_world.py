@@ -3,12 +3,19 @@
 import dataclasses
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
 from pliant.sim.mechanisms import PRESETS, Latch, drawer
 from pliant.sim.sensors import ForceTorqueNoise
-from pliant.sim.world import GraspParams, Placement, PlacementError, World
+from pliant.sim.world import (
+    SELF_CLEARANCE_CAP_M,
+    GraspParams,
+    Placement,
+    PlacementError,
+    World,
+)
 
 NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
 KP = np.array([1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0])
@@ -125,6 +132,25 @@ def test_collisions_are_reported():
     for _ in range(1500):  # the arm falls limp onto the robot's own base or the furniture
         world.step(np.zeros(7), np.zeros(3))
     assert world.truth().collisions
+
+
+def test_self_clearance_is_the_arm_to_body_distance_and_negative_in_contact():
+    world = World(drawer(), noise=NO_NOISE)
+    assert 0.02 < world.self_clearance_m() <= SELF_CLEARANCE_CAP_M  # the preset's stance
+    model, data = world.model, world.data
+    folded = world.q_start.copy()
+    folded[3:] = (-0.8, 1.0, -1.5, 2.4, 0.0, 0.0, 0.0)  # forearm swung in, wrist at the torso
+    clear = folded.copy()
+    clear[6] = 1.5  # the elbow less flexed: the hand stays in front of the torso
+    for q, touching in ((folded, True), (clear, False)):
+        data.qpos[world.robot.qpos_adr] = q
+        mujoco.mj_forward(model, data)
+        pairs = {
+            frozenset((model.geom(c.geom1).name, model.geom(c.geom2).name))
+            for c in data.contact[: data.ncon]
+        }
+        assert (frozenset(("wrist", "torso")) in pairs) == touching
+        assert (world.self_clearance_m() < 0.0) == touching
 
 
 def test_bad_parameters_fail_with_the_parameter_name():
