@@ -6,7 +6,7 @@ rising: the controller is blocked, e.g. by the robot's own limits). A stop latch
 :meth:`Supervisor.reset`.
 
 A hand that is still while the force keeps rising is not stalled: that is the attractor loading
-a latch (eq. 1: the force grows at K·v_d while the hand is held), and with the initial direction
+a latch (eq. 1: the force grows as the attractor advances while the hand is held), and with d0
 off by θ a latch of F needs a force of about F / cos θ along d0 (80 N for 40 N at 60°). A locked
 mechanism or an end stop ends at the force limit instead.
 
