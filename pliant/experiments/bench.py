@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import statistics
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -31,9 +30,16 @@ from matplotlib.figure import Figure
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.methods import METHODS, method
-from pliant.experiments.protocol import Job, Plan, metric_values, run_trials
+from pliant.experiments.protocol import (
+    Job,
+    Plan,
+    median_or_none,
+    metric_values,
+    outcome_counts,
+    run_trials,
+)
 from pliant.experiments.suites import FAMILIES, describe, family_of
-from pliant.experiments.trial import OUTCOMES, TrialSpec
+from pliant.experiments.trial import TrialSpec
 
 PLAN_FILE = "bench.json"
 SUMMARY_JSON = "summary.json"
@@ -49,7 +55,6 @@ LOG_FLOOR_N = 0.01
 
 DPI = 120
 _RECORD_KEYS = ("method", "trial", "family", "index", "spec", "result")
-_ALL_OUTCOMES = (*OUTCOMES, journal.ERROR)
 
 
 # ------------------------------------------------------------------------------ running
@@ -124,26 +129,19 @@ def run_bench(
 # ----------------------------------------------------------------------------- summary
 
 
-def _median(values: list[float]) -> float | None:
-    return statistics.median(values) if values else None
-
-
 def _stats(records: list[dict[str, Any]], planned: int) -> dict[str, Any]:
     """Success, outcome counts and force/time statistics of ``records`` (None if no value)."""
-    outcomes = dict.fromkeys(_ALL_OUTCOMES, 0)
-    for record in records:
-        outcome = record["result"]["outcome"]
-        outcomes[outcome] = outcomes.get(outcome, 0) + 1
+    outcomes = outcome_counts(records)
     peak = metric_values(records, "peak_f_perp_n")
     return {
         "trials": len(records),
         "successes": outcomes["opened"],
         "missing": planned - len(records),
         "success_rate": outcomes["opened"] / len(records) if records else None,
-        "median_peak_f_perp_n": _median(peak),
+        "median_peak_f_perp_n": median_or_none(peak),
         "p95_peak_f_perp_n": float(np.percentile(peak, 95.0)) if peak else None,
-        "median_persistent_f_perp_n": _median(metric_values(records, "persistent_f_perp_n")),
-        "median_time_to_open_s": _median(metric_values(records, "time_to_open_s")),
+        "median_persistent_f_perp_n": median_or_none(metric_values(records, "persistent_f_perp_n")),
+        "median_time_to_open_s": median_or_none(metric_values(records, "time_to_open_s")),
         "outcomes": outcomes,
     }
 

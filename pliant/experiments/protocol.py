@@ -514,8 +514,18 @@ def metric_values(records: list[dict[str, Any]], key: str) -> list[float]:
     return values
 
 
-def _median(values: list[float]) -> float | None:
+def median_or_none(values: list[float]) -> float | None:
+    """The median of ``values``, None if there are none."""
     return statistics.median(values) if values else None
+
+
+def outcome_counts(records: list[dict[str, Any]]) -> dict[str, int]:
+    """How many of ``records`` ended in each outcome (every outcome and ``error`` listed)."""
+    outcomes = dict.fromkeys(_ALL_OUTCOMES, 0)
+    for record in records:
+        outcome = record["result"]["outcome"]
+        outcomes[outcome] = outcomes.get(outcome, 0) + 1
+    return outcomes
 
 
 def _maximum(values: list[float]) -> float | None:
@@ -524,10 +534,7 @@ def _maximum(values: list[float]) -> float | None:
 
 def _stats(records: list[dict[str, Any]], missing: int) -> dict[str, Any]:
     """Counts and force/time statistics of ``records`` (None values ignored; None if none)."""
-    outcomes = dict.fromkeys(_ALL_OUTCOMES, 0)
-    for record in records:
-        outcome = record["result"]["outcome"]
-        outcomes[outcome] = outcomes.get(outcome, 0) + 1
+    outcomes = outcome_counts(records)
     peak_perp = metric_values(records, "peak_f_perp_n")
     persistent = metric_values(records, "persistent_f_perp_n")
     peak_force = metric_values(records, "peak_force_n")
@@ -536,14 +543,14 @@ def _stats(records: list[dict[str, Any]], missing: int) -> dict[str, Any]:
         "successes": outcomes["opened"],
         "missing": missing,
         "outcomes": outcomes,
-        "median_peak_f_perp_n": _median(peak_perp),
+        "median_peak_f_perp_n": median_or_none(peak_perp),
         "max_peak_f_perp_n": _maximum(peak_perp),
-        "median_persistent_f_perp_n": _median(persistent),
+        "median_persistent_f_perp_n": median_or_none(persistent),
         "max_persistent_f_perp_n": _maximum(persistent),
-        "median_peak_force_n": _median(peak_force),
+        "median_peak_force_n": median_or_none(peak_force),
         "max_peak_force_n": _maximum(peak_force),
-        "median_time_to_open_s": _median(metric_values(records, "time_to_open_s")),
-        "median_direction_convergence_s": _median(
+        "median_time_to_open_s": median_or_none(metric_values(records, "time_to_open_s")),
+        "median_direction_convergence_s": median_or_none(
             metric_values(records, "direction_convergence_s")
         ),
     }
