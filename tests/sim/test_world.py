@@ -145,10 +145,7 @@ def test_self_clearance_is_the_arm_to_body_distance_and_negative_in_contact():
     for q, touching in ((folded, True), (clear, False)):
         data.qpos[world.robot.qpos_adr] = q
         mujoco.mj_forward(model, data)
-        pairs = {
-            frozenset((model.geom(c.geom1).name, model.geom(c.geom2).name))
-            for c in data.contact[: data.ncon]
-        }
+        pairs = {frozenset(pair) for pair in world.collisions()}  # MuJoCo's own contacts
         assert (frozenset(("wrist", "torso")) in pairs) == touching
         assert (world.self_clearance_m() < 0.0) == touching
 
