@@ -54,6 +54,9 @@ LOG_FLOOR_N = 0.01
 """Forces below this are drawn at it on the log-scale plots [N]."""
 
 DPI = 120
+
+PROJECTION_PAIR = ("paper", "no_projection")
+"""The two methods that differ only in eq. (3): the paper's estimator with and without it."""
 _RECORD_KEYS = ("method", "trial", "family", "index", "spec", "result")
 
 
@@ -181,6 +184,47 @@ def failure_conditions(spec: Mapping[str, Any]) -> dict[str, Any]:
     return {"breakaway_force_n": force, "d0_error_deg": error, "breakaway_push_n": push}
 
 
+def projection_effect(records: Mapping[str, list[dict[str, Any]]]) -> dict[str, Any] | None:
+    """Eq. (3) on the same trials: median persistent f⊥ with and without projection.
+
+    Compares the methods of :data:`PROJECTION_PAIR` on the trials that both opened (each has a
+    persistent f⊥ then), so that neither side is judged on mechanisms the other failed.
+
+    Returns:
+        ``{"with", "without"`` (method names), ``"trials"`` (how many both opened),
+        ``"median_persistent_f_perp_n_with"``, ``"..._without"`` and ``"ratio"`` (without /
+        with)``}``; None when either method is not in ``records``. Medians and ratio are None
+        without common trials (the ratio also when the median with projection is 0).
+    """
+    with_name, without_name = PROJECTION_PAIR
+    if with_name not in records or without_name not in records:
+        return None
+
+    def persistent(name: str) -> dict[str, float]:
+        values = {}
+        for record in records[name]:
+            value = record["result"]["metrics"].get("persistent_f_perp_n")
+            if record["result"]["outcome"] == "opened" and value is not None:
+                values[record["trial"]] = float(value)
+        return values
+
+    with_values, without_values = persistent(with_name), persistent(without_name)
+    common = sorted(with_values.keys() & without_values.keys())
+    median_with = median_or_none([with_values[trial] for trial in common])
+    median_without = median_or_none([without_values[trial] for trial in common])
+    ratio = None
+    if median_with and median_without is not None:
+        ratio = median_without / median_with
+    return {
+        "with": with_name,
+        "without": without_name,
+        "trials": len(common),
+        "median_persistent_f_perp_n_with": median_with,
+        "median_persistent_f_perp_n_without": median_without,
+        "ratio": ratio,
+    }
+
+
 def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     """Summarize the benchmark of ``out_dir``: ``summary.json``, ``summary.md`` and the plots.
 
@@ -189,16 +233,24 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     to open (opened trials only) and the outcome counts; ``missing`` counts planned trials
     without a record. Failures (every outcome but ``opened``, errors included) are listed.
 
+    The projection of eq. (3) is compared on the same trials (:func:`projection_effect`).
+
     Returns:
         ``{"suite": ..., "methods": {method: {stats..., "families": {family: stats}}},
-        "failures": [{"method", "trial", "outcome", "reason", **failure_conditions}]}``.
+        "projection": projection_effect(...), "failures": [{"method", "trial", "outcome",
+        "reason", **failure_conditions}]}``.
     """
     out = Path(out_dir)
     plan, records = read_bench(out)
     trials: list[str] = list(plan.get("trials", []))
     planned_families = [family_of(name) for name in trials]
     families = [family for family in FAMILIES if family in planned_families]
-    summary: dict[str, Any] = {"suite": plan.get("suite", {}), "methods": {}, "failures": []}
+    summary: dict[str, Any] = {
+        "suite": plan.get("suite", {}),
+        "methods": {},
+        "projection": projection_effect(records),
+        "failures": [],
+    }
     for name, chosen in records.items():
         stats = _stats(chosen, len(trials))
         stats["families"] = {
@@ -272,16 +324,30 @@ def markdown(summary: Mapping[str, Any]) -> str:
         for name, stats in methods.items():
             cells = [_opened(stats["families"][family]) for family in families]
             text += f"| {name} | " + " | ".join(cells) + " |\n"
+    projection = summary.get("projection")
+    if projection and projection["trials"]:
+        text += (
+            f"\nProjection, eq. (3), on the {projection['trials']} trials that both "
+            f"`{projection['with']}` and `{projection['without']}` opened: median persistent "
+            f"f⊥ {_number(projection['median_persistent_f_perp_n_with'], 2)} N with, "
+            f"{_number(projection['median_persistent_f_perp_n_without'], 2)} N without"
+        )
+        ratio = projection["ratio"]
+        text += f" (without / with: {ratio:.1f}).\n" if ratio is not None else ".\n"
     failures = summary["failures"]
     if failures:
         text += f"\nNot opened ({len(failures)}):\n\n"
         for name in methods:
             own = [failure for failure in failures if failure["method"] == name]
+            if not own:
+                continue
+            latched = sum(failure["breakaway_force_n"] is not None for failure in own)
+            text += f"- **{name}**: {len(own)}, {latched} of them on a latched mechanism\n"
             for failure in own[:FAILURES_SHOWN]:
-                text += f"- {name}/{failure['trial']}: {failure['outcome']} ({failure['reason']}); "
-                text += _conditions(failure) + "\n"
+                text += f"  - {name}/{failure['trial']}: {failure['outcome']} "
+                text += f"({failure['reason']}); {_conditions(failure)}\n"
             if len(own) > FAILURES_SHOWN:
-                text += f"- {name}: … and {len(own) - FAILURES_SHOWN} more ({SUMMARY_JSON})\n"
+                text += f"  - … and {len(own) - FAILURES_SHOWN} more ({SUMMARY_JSON})\n"
     return text
 
 

@@ -23,6 +23,7 @@ from pliant.experiments.bench import (
     failure_conditions,
     markdown,
     method_names,
+    projection_effect,
     run_bench,
     summarize_bench,
 )
@@ -111,6 +112,7 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
     summary = summarize_bench(tmp_path)
     assert json.loads((tmp_path / SUMMARY_JSON).read_text()) == summary
     assert summary["suite"]["name"] == "smoke" and list(summary["methods"]) == methods
+    assert summary["projection"] is None  # no_projection did not run
     for stats in summary["methods"].values():
         assert STATS_KEYS <= set(stats)
         assert stats["trials"] == 3 and stats["success_rate"] == 0.0
@@ -150,6 +152,44 @@ def test_failure_conditions_give_the_push_along_d0_that_breaks_the_latch() -> No
     assert free["breakaway_force_n"] is None and free["breakaway_push_n"] is None
     spec["mechanism"]["latch"]["breakaway_force_n"] = 0.0  # how the suites draw "no latch"
     assert failure_conditions(spec)["breakaway_push_n"] is None
+
+
+def _record(trial: str, outcome: str, persistent: float | None) -> dict:
+    return {
+        "trial": trial,
+        "result": {"outcome": outcome, "metrics": {"persistent_f_perp_n": persistent}},
+    }
+
+
+def test_projection_is_compared_on_the_trials_both_methods_opened() -> None:
+    records = {
+        "paper": [
+            _record("drawer-0000", "opened", 0.2),
+            _record("drawer-0001", "opened", 0.4),
+            _record("door_left-0002", "opened", 0.1),  # no_projection timed out here
+            _record("door_left-0003", "timeout", None),
+        ],
+        "no_projection": [
+            _record("drawer-0000", "opened", 4.0),
+            _record("drawer-0001", "opened", 8.0),
+            _record("door_left-0002", "timeout", 30.0),
+            _record("door_left-0003", "opened", 9.0),  # paper timed out here
+        ],
+    }
+    effect = projection_effect(records)
+    assert effect is not None and effect["trials"] == 2
+    assert effect["with"] == "paper" and effect["without"] == "no_projection"
+    assert effect["median_persistent_f_perp_n_with"] == pytest.approx(0.3)
+    assert effect["median_persistent_f_perp_n_without"] == pytest.approx(6.0)
+    assert effect["ratio"] == pytest.approx(20.0)
+    text = markdown({"suite": {}, "methods": {}, "projection": effect, "failures": []})
+    assert "on the 2 trials that both `paper` and `no_projection` opened" in text
+    assert "(without / with: 20.0)" in text
+    records["no_projection"] = [_record("door_left-0003", "opened", 9.0)]
+    none_common = projection_effect(records)
+    assert none_common is not None and none_common["trials"] == 0
+    assert none_common["ratio"] is None
+    assert projection_effect({"paper": records["paper"]}) is None
 
 
 def test_a_directory_of_another_suite_is_refused(tmp_path: Path, trials: list) -> None:
