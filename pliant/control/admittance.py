@@ -28,6 +28,7 @@ lowers the stiffness), giving :attr:`TranslationalAdmittanceParams.max_stable_dt
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -154,12 +155,37 @@ class TranslationalAdmittance:
         Returns:
             The compliant command and the deviation state after the step.
         """
+        pdot_c, pdot_d = self.advance(dt, f_world.tolist(), direction.tolist(), v_d_m_s)
+        state = self._state
+        return AdmittanceOutput(
+            np.array(pdot_c), np.array(pdot_d), np.array(state[:3]), np.array(state[3:])
+        )
+
+    def advance(
+        self,
+        dt: float,
+        f_world: Sequence[float],
+        direction: Sequence[float],
+        v_d_m_s: float,
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """:meth:`step` on Python floats, for callers that already hold them (the operator).
+
+        Args:
+            dt: timestep in [s], in (0, params.max_stable_dt_s].
+            f_world: force the environment exerts on the hand, world frame, 3 floats [N].
+            direction: the unit direction d, 3 floats.
+            v_d_m_s: attractor speed v_d [m/s] (0 holds the attractor).
+
+        Returns:
+            ``(ṗ_c, ṗ_d)``, 3 floats each [m/s]; the deviation after the step is in
+            :attr:`delta_p` and :attr:`delta_pdot`.
+        """
         if not 0.0 < dt <= self._dt_max:
             raise ParameterError(
                 f"dt must be in (0, {self._dt_max:.6g}] s for a stable admittance, got {dt!r}"
             )
-        fx, fy, fz = f_world.tolist()
-        dx, dy, dz = direction.tolist()
+        fx, fy, fz = f_world
+        dx, dy, dz = direction
         px, py, pz, vx, vy, vz = self._state
         k0, k1, k2, k3, k4, k5, k6, k7, k8 = self._K
         if self._project:
@@ -185,9 +211,4 @@ class TranslationalAdmittance:
         pz += dt * vz
         self._state = (px, py, pz, vx, vy, vz)
         ax, ay, az = v_d_m_s * dx, v_d_m_s * dy, v_d_m_s * dz
-        return AdmittanceOutput(
-            np.array((ax + vx, ay + vy, az + vz)),
-            np.array((ax, ay, az)),
-            np.array((px, py, pz)),
-            np.array((vx, vy, vz)),
-        )
+        return (ax + vx, ay + vy, az + vz), (ax, ay, az)

@@ -143,19 +143,25 @@ class MechanismOperator:
             The desired twist and diagnostics.
         """
         wrench = self.conditioner.step(dt, wrench_sensor, R_world_sensor)
-        estimate = self.estimator.step(dt, v_hand_world, p_hand_world, wrench[:3])
-        d = estimate.direction
         f = wrench[:3]
-        translation = self.translation.step(dt, f, d, self._v_d)
-        omega = self.rotation.step(dt, wrench[3:])
-        f_par = float(d @ f)
+        estimate = self.estimator.step(dt, v_hand_world, p_hand_world, f)
+        d = estimate.direction
+        # Admittance and force-follow on Python floats: cheaper than numpy's per-call overhead
+        # for 3-vectors, and the same operations, so the same bits.
+        fx, fy, fz, mx, my, mz = wrench.tolist()
+        dx, dy, dz = d.tolist()
+        pdot_c, _ = self.translation.advance(dt, (fx, fy, fz), (dx, dy, dz), self._v_d)
+        omega = self.rotation.advance(dt, (mx, my, mz))
+        # numpy's dot, the BLAS kernel of d @ f at less call overhead (a Python sum rounds
+        # differently)
+        f_par = float(d.dot(f))
         return OperatorOutput(
-            np.concatenate((translation.pdot_c, omega)),
+            np.array(pdot_c + omega),
             d,
             estimate.trusted,
             wrench,
             f_par,
-            f - f_par * d,
-            translation.delta_p,
+            np.array((fx - f_par * dx, fy - f_par * dy, fz - f_par * dz)),
+            self.translation.delta_p,
             estimate.v_filtered,
         )

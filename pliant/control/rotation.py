@@ -14,6 +14,7 @@ stable iff ``dt ‖M_rot⁻¹ D_rot‖₂ < 2`` (checked: :attr:`RotationalFollo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,11 +83,15 @@ class RotationalFollower:
         Returns:
             ω_d, shape (3,) [rad/s], world frame.
         """
+        return np.array(self.advance(dt, m_world.tolist()))
+
+    def advance(self, dt: float, m_world: Sequence[float]) -> tuple[float, float, float]:
+        """:meth:`step` on Python floats (the moment as 3 floats [N·m]): ω_d, 3 floats [rad/s]."""
         if not 0.0 < dt < self._dt_max:
             raise ParameterError(
                 f"dt must be in (0, {self._dt_max:.6g}) s for a stable follower, got {dt!r}"
             )
-        mx, my, mz = m_world.tolist()
+        mx, my, mz = m_world
         wx, wy, wz = self._omega
         e0, e1, e2, e3, e4, e5, e6, e7, e8 = self._D
         rx = mx - (e0 * wx + e1 * wy + e2 * wz)  # m − D_rot ω
@@ -98,4 +103,4 @@ class RotationalFollower:
             wy + dt * (m3 * rx + m4 * ry + m5 * rz),
             wz + dt * (m6 * rx + m7 * ry + m8 * rz),
         )
-        return np.array(omega)
+        return omega

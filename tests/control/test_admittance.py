@@ -153,3 +153,18 @@ def test_stable_dt_bound_is_the_jury_boundary(a, b):
     h *= 0.999
     A = np.array([[1 - h * h * b, h * (1 - h * a)], [-h * b, 1 - h * a]])
     assert np.abs(np.linalg.eigvals(A)).max() < 1.0
+
+
+@given(vectors, directions, st.floats(0.0, 0.1))
+def test_advance_on_floats_is_step(f, d, v_d):
+    d = d / np.linalg.norm(d)
+    array_form, float_form = (
+        TranslationalAdmittance(TranslationalAdmittanceParams()) for _ in "ab"
+    )
+    for _ in range(3):
+        out = array_form.step(1e-3, f, d, v_d)
+        pdot_c, pdot_d = float_form.advance(1e-3, f.tolist(), d.tolist(), v_d)
+        assert pdot_c == tuple(out.pdot_c.tolist())
+        assert pdot_d == tuple(out.pdot_d.tolist())
+        assert float_form.delta_p.tolist() == out.delta_p.tolist()
+        assert float_form.delta_pdot.tolist() == out.delta_pdot.tolist()

@@ -44,3 +44,10 @@ def test_rejects_bad_parameters_and_dt():
     )
     with pytest.raises(ValueError, match="dt"):
         follower.step(0.01, np.zeros(3))  # dt · D/M = 10 > 2: unstable
+
+
+def test_advance_on_floats_is_step():
+    params = RotationalFollowerParams(inertia_kg_m2=0.05, damping_nm_s_rad=[1.0, 2.0, 4.0])
+    array_form, float_form = RotationalFollower(params), RotationalFollower(params)
+    for m in np.random.default_rng(0).normal(0.0, 1.0, (50, 3)):
+        assert float_form.advance(1e-3, m.tolist()) == tuple(array_form.step(1e-3, m).tolist())
