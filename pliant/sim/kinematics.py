@@ -73,9 +73,11 @@ class MujocoKinematics:
         self._qpos_index = contiguous_index(qpos_adr)  # where q goes in data.qpos
         self._dof_index = contiguous_index(dof_adr)  # the columns of q in a (·, nv) Jacobian
         self._all_dofs = dof_adr == list(range(model.nv))  # the Jacobian is already (6, n)
-        # Views into the data (MjData buffers never move): the site pose after mj_kinematics.
+        # Views into the data (MjData buffers never move): q, and the site pose after
+        # mj_kinematics.
+        self._qpos = self._data.qpos
         self._site_xpos = self._data.site_xpos[self._site_id]  # (3,)
-        self._site_xmat = self._data.site_xmat[self._site_id]  # (9,) row-major
+        self._site_R = self._data.site_xmat[self._site_id].reshape(3, 3)  # (3, 3)
         self._jac = np.zeros((6, model.nv))  # rows 0-2 jacp, 3-5 jacr; mj_jacSite output
         self._jacp = self._jac[:3]  # C-contiguous halves, as mj_jacSite needs
         self._jacr = self._jac[3:]
@@ -107,7 +109,7 @@ class MujocoKinematics:
         if key == self._q_key:
             return self._last
         model, data = self._model, self._data
-        data.qpos[self._qpos_index] = q
+        self._qpos[self._qpos_index] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site_id)
@@ -116,7 +118,7 @@ class MujocoKinematics:
         jac = self._jac
         J = jac.copy(order="F") if self._all_dofs else jac[:, self._dof_index].copy(order="F")
         p = self._site_xpos.copy()
-        R = self._site_xmat.reshape(3, 3).copy()
+        R = self._site_R.copy()
         p.setflags(write=False)
         R.setflags(write=False)
         J.setflags(write=False)
