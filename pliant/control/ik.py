@@ -270,11 +270,10 @@ def solve_ik(
     J = kin.J_world  # (6, n)
     # Step 1 on Python floats, cheaper than a dozen numpy calls for n ≈ 10. The comparisons
     # are those of np.maximum / np.minimum (a tie gives the second operand, NaN propagates).
+    q_list = q.tolist()
     qdot_0_list = []
-    to_lower = []  # q_lower − q
-    to_upper = []  # q_upper − q
-    for q_i, joint in zip(q.tolist(), params.joint_table, strict=True):
-        low, high, band_low, band_high, comfort, k_limit, k_posture, null_min, null_max = joint
+    for q_i, joint in zip(q_list, params.joint_table, strict=True):
+        _, _, band_low, band_high, comfort, k_limit, k_posture, null_min, null_max = joint
         # Repulsion: > 0 below the lower band edge, < 0 above the upper one (bands do not
         # overlap), k_limit (band edge − q); then k_posture (q_comfort − q).
         up = (band_low - q_i) * k_limit
@@ -287,8 +286,6 @@ def solve_ik(
         elif v >= null_max:
             v = null_max
         qdot_0_list.append(v)
-        to_lower.append(low - q_i)
-        to_upper.append(high - q_i)
     qdot_0 = np.array(qdot_0_list)  # (n,)
     qdot = _weighted_dls(params, J, params.weight_inv, qdot_0, twist)
     # Step 4 check and step 5 ratio in one pass on Python floats: does any joint leave
@@ -296,10 +293,10 @@ def solve_ik(
     qdot_list = qdot.tolist()
     crossing = False
     ratio = -math.inf
-    limits = zip(qdot_list, to_lower, to_upper, params.qdot_max_inv_list, strict=True)
-    for v, low, high, inv_max in limits:
+    limits = zip(qdot_list, q_list, params.joint_table, params.qdot_max_inv_list, strict=True)
+    for v, q_i, joint, inv_max in limits:
         step = v * dt
-        if step < low or step > high:
+        if step < joint[0] - q_i or step > joint[1] - q_i:  # below q_lower − q, above q_upper − q
             crossing = True
             break
         r = abs(v) * inv_max
@@ -307,7 +304,7 @@ def solve_ik(
             ratio = r
     if crossing:
         # (2, n) the q̇ that reaches q_lower / q_upper in dt
-        bounds = np.array((to_lower, to_upper)) * (1.0 / dt)
+        bounds = np.array((params.q_lower - q, params.q_upper - q)) * (1.0 / dt)
         saturated = (qdot < bounds[0]) | (qdot > bounds[1])  # (n,)
         qdot = _saturate(params, J, twist, qdot_0, qdot, bounds, saturated)
         qdot_list = qdot.tolist()
