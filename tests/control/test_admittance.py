@@ -158,9 +158,8 @@ def test_stable_dt_bound_is_the_jury_boundary(a, b):
 @given(vectors, directions, st.floats(0.0, 0.1))
 def test_advance_on_floats_is_step(f, d, v_d):
     d = d / np.linalg.norm(d)
-    array_form, float_form = (
-        TranslationalAdmittance(TranslationalAdmittanceParams()) for _ in "ab"
-    )
+    params = TranslationalAdmittanceParams()
+    array_form, float_form = TranslationalAdmittance(params), TranslationalAdmittance(params)
     for _ in range(3):
         out = array_form.step(1e-3, f, d, v_d)
         pdot_c, pdot_d = float_form.advance(1e-3, f.tolist(), d.tolist(), v_d)
