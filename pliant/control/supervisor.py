@@ -42,12 +42,12 @@ class Status(enum.Enum):
     @property
     def holds_compliant(self) -> bool:
         """Whether the stop keeps the admittance running (the inputs are still valid)."""
-        return self in (
-            Status.FORCE_LIMIT,
-            Status.TORQUE_LIMIT,
-            Status.GOAL_REACHED,
-            Status.STALLED,
-        )
+        return self in _COMPLIANT_STOPS  # a set built once: read every tick
+
+
+_COMPLIANT_STOPS = frozenset(
+    (Status.FORCE_LIMIT, Status.TORQUE_LIMIT, Status.GOAL_REACHED, Status.STALLED)
+)
 
 
 @dataclass(frozen=True, eq=False)

@@ -57,6 +57,7 @@ DPI = 120
 
 PROJECTION_PAIR = ("paper", "no_projection")
 """The two methods that differ only in eq. (3): the paper's estimator with and without it."""
+
 _RECORD_KEYS = ("method", "trial", "family", "index", "spec", "result")
 
 
