@@ -34,8 +34,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
 
@@ -85,11 +85,10 @@ class TranslationalAdmittanceParams:
     max_stable_dt_s: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        M = _checks.spd_matrix("mass_kg", self.mass_kg)
-        D = _checks.spd_matrix("damping_n_s_m", self.damping_n_s_m)
-        K = _checks.spd_matrix("stiffness_n_m", self.stiffness_n_m, allow_zero=True)
-        if not isinstance(self.project, bool):
-            raise ParameterError(f"project must be a bool, got {self.project!r}")
+        M = checks.spd_matrix("mass_kg", self.mass_kg)
+        D = checks.spd_matrix("damping_n_s_m", self.damping_n_s_m)
+        K = checks.spd_matrix("stiffness_n_m", self.stiffness_n_m, allow_zero=True)
+        checks.flag("project", self.project)
         M_inv = np.linalg.inv(M)
         M_inv.setflags(write=False)
         a = float(np.linalg.norm(M_inv @ D, 2))

@@ -22,8 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.control.ik import IKSolution, WholeBodyIKParams, solve_ik
 from pliant.control.joint_pd import JointPD, JointPDParams
 from pliant.control.kinematics import Kinematics
@@ -66,7 +66,7 @@ class ControllerParams:
                 f"{self.ik.n_base} of them base), got {self.joint_pd.n_joints}"
             )
         object.__setattr__(
-            self, "R_hand_sensor", _checks.rotation_matrix("R_hand_sensor", self.R_hand_sensor)
+            self, "R_hand_sensor", checks.rotation_matrix("R_hand_sensor", self.R_hand_sensor)
         )
 
 
@@ -146,11 +146,11 @@ class WholeBodyController:
             return self._safe_stop(dt, q, qdot, tau_ff, state)
         hand = self.kinematics.evaluate(q)
         J = hand.J_world  # (6, n)
-        v_hand = J[:3] @ qdot  # (3,) measured hand velocity
+        v_world_hand = J[:3] @ qdot  # (3,) measured hand velocity
         R_world_sensor = (
             hand.R_world_hand if self._sensor_is_hand else hand.R_world_hand @ self._R_hand_sensor
         )
-        op = self.operator.step(dt, wrench_sensor, R_world_sensor, v_hand, hand.p_world_hand)
+        op = self.operator.step(dt, wrench_sensor, R_world_sensor, v_world_hand, hand.p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
         if state.status.holds_compliant and not self.operator.halted:
             self.operator.halt()

@@ -27,8 +27,8 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
 #: Speed below which the paper variant cannot normalise ``ṗ_filt`` and holds ``d`` [m/s]: far
@@ -52,11 +52,9 @@ class MovingAverageParams:
     nominal_dt_s: float = 1e-3
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "window_s", _checks.positive("window_s", self.window_s))
-        object.__setattr__(self, "size", _checks.positive_int("size", self.size))
-        object.__setattr__(
-            self, "nominal_dt_s", _checks.positive("nominal_dt_s", self.nominal_dt_s)
-        )
+        object.__setattr__(self, "window_s", checks.positive("window_s", self.window_s))
+        object.__setattr__(self, "size", checks.positive_int("size", self.size))
+        object.__setattr__(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
 
 
 class MovingAverage:
@@ -209,19 +207,18 @@ class DirectionEstimatorParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "window_s", _checks.positive("window_s", self.window_s))
-        set_(self, "d0", _checks.unit_vector("d0", self.d0))
-        set_(self, "deadzone_m_s", _checks.non_negative("deadzone_m_s", self.deadzone_m_s))
-        set_(self, "min_speed_m_s", _checks.positive("min_speed_m_s", self.min_speed_m_s))
+        set_(self, "window_s", checks.positive("window_s", self.window_s))
+        set_(self, "d0", checks.unit_vector("d0", self.d0))
+        set_(self, "deadzone_m_s", checks.non_negative("deadzone_m_s", self.deadzone_m_s))
+        set_(self, "min_speed_m_s", checks.positive("min_speed_m_s", self.min_speed_m_s))
         set_(
             self,
             "min_displacement_m",
-            _checks.non_negative("min_displacement_m", self.min_displacement_m),
+            checks.non_negative("min_displacement_m", self.min_displacement_m),
         )
-        if not isinstance(self.reject_reversal, bool):
-            raise ParameterError(f"reject_reversal must be a bool, got {self.reject_reversal!r}")
-        set_(self, "max_turn_rad", _checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
-        set_(self, "nominal_dt_s", _checks.positive("nominal_dt_s", self.nominal_dt_s))
+        checks.flag("reject_reversal", self.reject_reversal)
+        set_(self, "max_turn_rad", checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
+        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
 
     @classmethod
@@ -263,8 +260,8 @@ class DirectionSource(Protocol):
     def step(
         self,
         dt: float,
-        v_hand_world: np.ndarray,
-        p_hand_world: np.ndarray | None = None,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None = None,
         f_world: np.ndarray | None = None,
     ) -> DirectionEstimate:
         """One tick: measured hand velocity (3,) [m/s], position (3,) [m] and contact force
@@ -311,7 +308,7 @@ class DirectionEstimator:
         Args:
             d0: new initial direction, shape (3,), non-zero (normalised), or None.
         """
-        direction = self.params.d0 if d0 is None else _checks.unit_vector("d0", d0)
+        direction = self.params.d0 if d0 is None else checks.unit_vector("d0", d0)
         self._direction = direction  # (3,) held direction, read-only
         self._held = tuple(direction.tolist())
         self._trusted = False
@@ -327,26 +324,26 @@ class DirectionEstimator:
     def step(
         self,
         dt: float,
-        v_hand_world: np.ndarray,
-        p_hand_world: np.ndarray | None = None,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None = None,
         f_world: np.ndarray | None = None,
     ) -> DirectionEstimate:
         """Update the estimate with one velocity measurement.
 
         Args:
             dt: time since the previous measurement in [s], > 0.
-            v_hand_world: measured linear velocity ``ṗ_m`` of the hand, world frame, numpy array
+            v_world_hand: measured linear velocity ``ṗ_m`` of the hand, world frame, numpy array
                 of shape (3,) [m/s], finite.
-            p_hand_world: hand position (3,) [m]; unused (the SMA needs only the velocity),
+            p_world_hand: hand position (3,) [m]; unused (the SMA needs only the velocity),
                 accepted so that every :class:`DirectionSource` is called alike.
-            f_world: contact force on the hand (3,) [N]; unused, as ``p_hand_world``.
+            f_world: contact force on the hand (3,) [N]; unused, as ``p_world_hand``.
 
         Returns:
             The direction (unit, shape (3,)), ``ṗ_filt`` and whether the direction is trusted.
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        vx, vy, vz = v_hand_world.tolist()
+        vx, vy, vz = v_world_hand.tolist()
         disp = self._disp
         disp[0] += vx * dt
         disp[1] += vy * dt

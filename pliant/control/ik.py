@@ -46,19 +46,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.control.kinematics import HandKinematics
 from pliant.errors import ParameterError
 
 _UNLIMITED = 1e300  # stand-in band edge of an unlimited joint [rad or m]
 _EYE6 = np.eye(6)
 _EYE6.setflags(write=False)
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
 
 
 def _limit_vector(name: str, value: ArrayLike, infinity: float) -> np.ndarray:
@@ -71,7 +66,7 @@ def _limit_vector(name: str, value: ArrayLike, infinity: float) -> np.ndarray:
         raise ParameterError(f"{name} must have shape (n,) with n >= 1, got shape {array.shape}")
     if np.any(np.isnan(array) | (np.isinf(array) & (array != infinity))):
         raise ParameterError(f"{name} must be finite or {infinity}, got {array.tolist()}")
-    return _frozen(array)
+    return checks.frozen(array)
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,24 +143,24 @@ class WholeBodyIKParams:
                 f"q_upper must be > q_lower in every entry, got {lower.tolist()} and "
                 f"{upper.tolist()}"
             )
-        qdot_max = _checks.positive_vector("qdot_max", self.qdot_max, n)
-        comfort = _checks.vector("q_comfort_arm", self.q_comfort_arm, n - n_base)
+        qdot_max = checks.positive_vector("qdot_max", self.qdot_max, n)
+        comfort = checks.vector("q_comfort_arm", self.q_comfort_arm, n - n_base)
         if np.any(comfort < lower[n_base:]) or np.any(comfort > upper[n_base:]):
             raise ParameterError(
                 f"q_comfort_arm must be within [q_lower, q_upper] of the arm joints, got "
                 f"{comfort.tolist()}"
             )
-        weights = _checks.positive_vector("joint_weights", self.joint_weights, n)
-        margin = _checks.non_negative_vector("limit_margin_rad", self.limit_margin_rad, n)
+        weights = checks.positive_vector("joint_weights", self.joint_weights, n)
+        margin = checks.non_negative_vector("limit_margin_rad", self.limit_margin_rad, n)
         if np.any(2.0 * margin >= upper - lower):
             raise ParameterError(
                 f"limit_margin_rad must be < half of each joint's range "
                 f"{((upper - lower) / 2.0).tolist()}, got {margin.tolist()}"
             )
-        threshold = _checks.positive("singular_value_threshold", self.singular_value_threshold)
-        posture_gain = _checks.non_negative("posture_gain_1_s", self.posture_gain_1_s)
-        limit_gain = _checks.non_negative("limit_gain_1_s", self.limit_gain_1_s)
-        damping = _checks.positive("damping", self.damping)
+        threshold = checks.positive("singular_value_threshold", self.singular_value_threshold)
+        posture_gain = checks.non_negative("posture_gain_1_s", self.posture_gain_1_s)
+        limit_gain = checks.non_negative("limit_gain_1_s", self.limit_gain_1_s)
+        damping = checks.positive("damping", self.damping)
         comfort_full = np.zeros(n)
         comfort_full[n_base:] = comfort
         posture_gains = np.full(n, posture_gain)
@@ -188,24 +183,24 @@ class WholeBodyIKParams:
             "qdot_max": qdot_max,
             "q_comfort_arm": comfort,
             "n_base": n_base,
-            "base_speed_max_m_s": _checks.positive("base_speed_max_m_s", self.base_speed_max_m_s),
-            "base_yaw_rate_max_rad_s": _checks.positive(
+            "base_speed_max_m_s": checks.positive("base_speed_max_m_s", self.base_speed_max_m_s),
+            "base_yaw_rate_max_rad_s": checks.positive(
                 "base_yaw_rate_max_rad_s", self.base_yaw_rate_max_rad_s
             ),
             "joint_weights": weights,
             "damping": damping,
-            "damping_max": _checks.non_negative("damping_max", self.damping_max),
+            "damping_max": checks.non_negative("damping_max", self.damping_max),
             "singular_value_threshold": threshold,
             "posture_gain_1_s": posture_gain,
             "limit_margin_rad": margin,
             "limit_gain_1_s": limit_gain,
             "n_joints": n,
-            "weight_inv": _frozen(1.0 / weights),
-            "qdot_max_inv": _frozen(1.0 / qdot_max),
+            "weight_inv": checks.frozen(1.0 / weights),
+            "qdot_max_inv": checks.frozen(1.0 / qdot_max),
             "qdot_max_inv_list": tuple((1.0 / qdot_max).tolist()),
-            "none_saturated": _frozen(np.zeros(n, dtype=bool)),
+            "none_saturated": checks.frozen(np.zeros(n), dtype=bool),
             "joint_table": joint_table,
-            "damping_eye": _frozen(damping**2 * np.eye(6)),
+            "damping_eye": checks.frozen(damping**2 * np.eye(6)),
             "threshold_sq": threshold**2,
         }
         for name, value in canonical.items():

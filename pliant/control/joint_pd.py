@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError, PliantError
 
 
@@ -50,9 +50,9 @@ class JointPDParams:
         if len(shape) != 1 or shape[0] == 0:
             raise ParameterError(f"p_gain must have shape (n,) with n >= 1, got shape {shape}")
         n = shape[0]
-        p_gain = _checks.non_negative_vector("p_gain", self.p_gain, n)
-        d_gain = _checks.non_negative_vector("d_gain", self.d_gain, n)
-        torque_max = _checks.positive_vector("torque_max", self.torque_max, n)
+        p_gain = checks.non_negative_vector("p_gain", self.p_gain, n)
+        d_gain = checks.non_negative_vector("d_gain", self.d_gain, n)
+        torque_max = checks.positive_vector("torque_max", self.torque_max, n)
         torque_min = -torque_max
         torque_min.setflags(write=False)
         object.__setattr__(self, "p_gain", p_gain)
@@ -61,7 +61,7 @@ class JointPDParams:
         object.__setattr__(self, "n_joints", n)
         object.__setattr__(self, "torque_min", torque_min)
         if self.velocity_cutoff_hz is not None:
-            cutoff = _checks.positive("velocity_cutoff_hz", self.velocity_cutoff_hz)
+            cutoff = checks.positive("velocity_cutoff_hz", self.velocity_cutoff_hz)
             object.__setattr__(self, "velocity_cutoff_hz", cutoff)
 
 

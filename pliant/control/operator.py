@@ -18,7 +18,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import _checks
+from pliant.control import checks
 from pliant.control.admittance import TranslationalAdmittance, TranslationalAdmittanceParams
 from pliant.control.estimator import DirectionSource
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
@@ -57,7 +57,7 @@ class OperatorParams:
     conditioning: WrenchConditioningParams = field(default_factory=WrenchConditioningParams)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "v_d_m_s", _checks.positive("v_d_m_s", self.v_d_m_s, 0.5))
+        object.__setattr__(self, "v_d_m_s", checks.positive("v_d_m_s", self.v_d_m_s, 0.5))
         if not callable(getattr(self.estimator, "build", None)):
             raise ParameterError(
                 "estimator must be direction-source parameters with a build() method, e.g. "
@@ -126,8 +126,8 @@ class MechanismOperator:
         dt: float,
         wrench_sensor: np.ndarray,
         R_world_sensor: np.ndarray,
-        v_hand_world: np.ndarray,
-        p_hand_world: np.ndarray | None = None,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None = None,
     ) -> OperatorOutput:
         """One control tick.
 
@@ -135,8 +135,8 @@ class MechanismOperator:
             dt: timestep in [s].
             wrench_sensor: raw F/T reading (f [N], m [N·m]) in sensor coordinates, shape (6,).
             R_world_sensor: orientation of the sensor, shape (3, 3).
-            v_hand_world: measured linear velocity of the grasp point, world frame, shape (3,).
-            p_hand_world: measured position of the grasp point, world frame, shape (3,) [m]
+            v_world_hand: measured linear velocity of the grasp point, world frame, shape (3,).
+            p_world_hand: measured position of the grasp point, world frame, shape (3,) [m]
                 (needed by direction sources that fit the hand's path; None otherwise).
 
         Returns:
@@ -144,7 +144,7 @@ class MechanismOperator:
         """
         wrench = self.conditioner.step(dt, wrench_sensor, R_world_sensor)
         f = wrench[:3]
-        estimate = self.estimator.step(dt, v_hand_world, p_hand_world, f)
+        estimate = self.estimator.step(dt, v_world_hand, p_world_hand, f)
         d = estimate.direction
         # Admittance and force-follow on Python floats: cheaper than numpy's per-call overhead
         # for 3-vectors, and the same operations, so the same bits.

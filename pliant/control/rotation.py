@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
 
@@ -40,8 +40,8 @@ class RotationalFollowerParams:
     max_stable_dt_s: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        M = _checks.spd_matrix("inertia_kg_m2", self.inertia_kg_m2)
-        D = _checks.spd_matrix("damping_nm_s_rad", self.damping_nm_s_rad)
+        M = checks.spd_matrix("inertia_kg_m2", self.inertia_kg_m2)
+        D = checks.spd_matrix("damping_nm_s_rad", self.damping_nm_s_rad)
         M_inv = np.linalg.inv(M)
         M_inv.setflags(write=False)
         object.__setattr__(self, "inertia_kg_m2", M)

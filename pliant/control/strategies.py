@@ -17,7 +17,7 @@ benchmark compares only the direction (``docs/methods.md``):
   estimate means the estimate points into the constraint.
 
 Each is a :class:`pliant.control.estimator.DirectionSource`: built by ``params.build()``, called
-as ``step(dt, v_hand_world, p_hand_world, f_world)``, and returning a
+as ``step(dt, v_world_hand, p_world_hand, f_world)``, and returning a
 :class:`~pliant.control.estimator.DirectionEstimate` whose ``direction`` is always a unit vector
 and whose ``v_filtered`` is the time-weighted SMA of the measured hand velocity over
 ``window_s`` (the supervisor's path length and stall detection read it, whatever the source).
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.control.estimator import DirectionEstimate, MovingAverage, MovingAverageParams
 from pliant.errors import ParameterError
 
@@ -76,9 +76,9 @@ class FixedDirectionParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "window_s", _checks.positive("window_s", self.window_s))
-        set_(self, "d0", _checks.unit_vector("d0", self.d0))
-        set_(self, "nominal_dt_s", _checks.positive("nominal_dt_s", self.nominal_dt_s))
+        set_(self, "window_s", checks.positive("window_s", self.window_s))
+        set_(self, "d0", checks.unit_vector("d0", self.d0))
+        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
 
     def build(self) -> FixedDirection:
         """The direction source these parameters describe."""
@@ -104,22 +104,22 @@ class FixedDirection:
     def step(
         self,
         dt: float,
-        v_hand_world: np.ndarray,
-        p_hand_world: np.ndarray | None = None,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None = None,
         f_world: np.ndarray | None = None,
     ) -> DirectionEstimate:
         """One tick.
 
         Args:
             dt: time since the previous step [s], > 0.
-            v_hand_world: measured hand velocity, world frame, shape (3,) [m/s], finite.
-            p_hand_world: unused (accepted so that every direction source is called alike).
-            f_world: unused, as ``p_hand_world``.
+            v_world_hand: measured hand velocity, world frame, shape (3,) [m/s], finite.
+            p_world_hand: unused (accepted so that every direction source is called alike).
+            f_world: unused, as ``p_world_hand``.
 
         Returns:
             ``d0`` (the same read-only array every tick), the velocity SMA, ``trusted`` False.
         """
-        return DirectionEstimate(self.params.d0, self._sma.step(dt, v_hand_world), False)
+        return DirectionEstimate(self.params.d0, self._sma.step(dt, v_world_hand), False)
 
 
 # ------------------------------------------------------------------------------------ path fit
@@ -166,23 +166,23 @@ class PathFitDirectionParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "window_s", _checks.positive("window_s", self.window_s))
-        set_(self, "d0", _checks.unit_vector("d0", self.d0))
-        set_(self, "point_spacing_m", _checks.positive("point_spacing_m", self.point_spacing_m))
-        min_points = _checks.positive_int("min_points", self.min_points)
+        set_(self, "window_s", checks.positive("window_s", self.window_s))
+        set_(self, "d0", checks.unit_vector("d0", self.d0))
+        set_(self, "point_spacing_m", checks.positive("point_spacing_m", self.point_spacing_m))
+        min_points = checks.positive_int("min_points", self.min_points)
         if min_points < 3:
             raise ParameterError(f"min_points must be an integer >= 3, got {self.min_points!r}")
         set_(self, "min_points", min_points)
         shortest = (min_points - 1) * self.point_spacing_m
-        history = _checks.real("history_m", self.history_m)
+        history = checks.real("history_m", self.history_m)
         if history < shortest:
             raise ParameterError(
                 f"history_m must be a finite length >= (min_points - 1) * point_spacing_m "
                 f"= {shortest:g} m (else min_points are never held), got {self.history_m!r}"
             )
         set_(self, "history_m", history)
-        set_(self, "max_radius_m", _checks.positive("max_radius_m", self.max_radius_m))
-        set_(self, "nominal_dt_s", _checks.positive("nominal_dt_s", self.nominal_dt_s))
+        set_(self, "max_radius_m", checks.positive("max_radius_m", self.max_radius_m))
+        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
 
     def build(self) -> PathFitDirection:
         """The direction source these parameters describe."""
@@ -248,26 +248,26 @@ class PathFitDirection:
     def step(
         self,
         dt: float,
-        v_hand_world: np.ndarray,
-        p_hand_world: np.ndarray | None = None,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None = None,
         f_world: np.ndarray | None = None,
     ) -> DirectionEstimate:
         """One tick.
 
         Args:
             dt: time since the previous step [s], > 0.
-            v_hand_world: measured hand velocity, world frame, shape (3,) [m/s], finite.
-            p_hand_world: measured hand (grasp point) position, world frame, shape (3,) [m],
+            v_world_hand: measured hand velocity, world frame, shape (3,) [m/s], finite.
+            p_world_hand: measured hand (grasp point) position, world frame, shape (3,) [m],
                 finite; required.
             f_world: unused (accepted so that every direction source is called alike).
 
         Returns:
             The unit direction, the velocity SMA, and whether a fit has been made.
         """
-        if p_hand_world is None:
-            raise ParameterError("p_hand_world is required by PathFitDirection, got None")
-        v_filtered = self._sma.step(dt, v_hand_world)
-        px, py, pz = p_hand_world.tolist()
+        if p_world_hand is None:
+            raise ParameterError("p_world_hand is required by PathFitDirection, got None")
+        v_filtered = self._sma.step(dt, v_world_hand)
+        px, py, pz = p_world_hand.tolist()
         total = self._sum
         total[0] += px
         total[1] += py
@@ -452,16 +452,16 @@ class ForceAdaptiveDirectionParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "window_s", _checks.positive("window_s", self.window_s))
-        set_(self, "d0", _checks.unit_vector("d0", self.d0))
-        set_(self, "gain_rad_s_n", _checks.positive("gain_rad_s_n", self.gain_rad_s_n))
+        set_(self, "window_s", checks.positive("window_s", self.window_s))
+        set_(self, "d0", checks.unit_vector("d0", self.d0))
+        set_(self, "gain_rad_s_n", checks.positive("gain_rad_s_n", self.gain_rad_s_n))
         set_(
             self,
             "force_deadband_n",
-            _checks.non_negative("force_deadband_n", self.force_deadband_n),
+            checks.non_negative("force_deadband_n", self.force_deadband_n),
         )
-        set_(self, "min_speed_m_s", _checks.positive("min_speed_m_s", self.min_speed_m_s))
-        set_(self, "nominal_dt_s", _checks.positive("nominal_dt_s", self.nominal_dt_s))
+        set_(self, "min_speed_m_s", checks.positive("min_speed_m_s", self.min_speed_m_s))
+        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
 
     def build(self) -> ForceAdaptiveDirection:
         """The direction source these parameters describe."""
@@ -508,16 +508,16 @@ class ForceAdaptiveDirection:
     def step(
         self,
         dt: float,
-        v_hand_world: np.ndarray,
-        p_hand_world: np.ndarray | None = None,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None = None,
         f_world: np.ndarray | None = None,
     ) -> DirectionEstimate:
         """One tick.
 
         Args:
             dt: time since the previous step [s], > 0.
-            v_hand_world: measured hand velocity, world frame, shape (3,) [m/s], finite.
-            p_hand_world: unused (accepted so that every direction source is called alike).
+            v_world_hand: measured hand velocity, world frame, shape (3,) [m/s], finite.
+            p_world_hand: unused (accepted so that every direction source is called alike).
             f_world: contact force the environment exerts on the hand (the conditioned force
                 of :class:`pliant.control.wrench.WrenchConditioner`), world frame, shape (3,)
                 [N], finite; required.
@@ -527,7 +527,7 @@ class ForceAdaptiveDirection:
         """
         if f_world is None:
             raise ParameterError("f_world is required by ForceAdaptiveDirection, got None")
-        v_filtered = self._sma.step(dt, v_hand_world)
+        v_filtered = self._sma.step(dt, v_world_hand)
         vx, vy, vz = v_filtered.tolist()
         if vx * vx + vy * vy + vz * vz >= self._min_speed_sq:
             fx, fy, fz = f_world.tolist()

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import _checks
+from pliant.control import checks
 
 
 class Status(enum.Enum):
@@ -79,33 +79,31 @@ class SupervisorParams:
 
     def __post_init__(self) -> None:
         object.__setattr__(
-            self, "force_limit_n", _checks.positive("force_limit_n", self.force_limit_n)
+            self, "force_limit_n", checks.positive("force_limit_n", self.force_limit_n)
         )
         object.__setattr__(
-            self, "torque_limit_nm", _checks.positive("torque_limit_nm", self.torque_limit_nm)
+            self, "torque_limit_nm", checks.positive("torque_limit_nm", self.torque_limit_nm)
         )
         object.__setattr__(
-            self, "stall_speed_m_s", _checks.positive("stall_speed_m_s", self.stall_speed_m_s)
+            self, "stall_speed_m_s", checks.positive("stall_speed_m_s", self.stall_speed_m_s)
         )
         object.__setattr__(
-            self, "stall_force_n", _checks.non_negative("stall_force_n", self.stall_force_n)
+            self, "stall_force_n", checks.non_negative("stall_force_n", self.stall_force_n)
         )
         object.__setattr__(
             self,
             "stall_force_rise_n",
-            _checks.non_negative("stall_force_rise_n", self.stall_force_rise_n),
+            checks.non_negative("stall_force_rise_n", self.stall_force_rise_n),
         )
-        object.__setattr__(
-            self, "stall_time_s", _checks.positive("stall_time_s", self.stall_time_s)
-        )
+        object.__setattr__(self, "stall_time_s", checks.positive("stall_time_s", self.stall_time_s))
         if self.path_length_goal_m is not None:
             object.__setattr__(
                 self,
                 "path_length_goal_m",
-                _checks.positive("path_length_goal_m", self.path_length_goal_m),
+                checks.positive("path_length_goal_m", self.path_length_goal_m),
             )
         object.__setattr__(
-            self, "max_input_age_s", _checks.positive("max_input_age_s", self.max_input_age_s)
+            self, "max_input_age_s", checks.positive("max_input_age_s", self.max_input_age_s)
         )
 
 

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
 
@@ -57,29 +57,29 @@ class WrenchConditioningParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "tool_mass_kg", _checks.non_negative("tool_mass_kg", self.tool_mass_kg))
+        set_(self, "tool_mass_kg", checks.non_negative("tool_mass_kg", self.tool_mass_kg))
         set_(
             self,
             "tool_com_sensor_m",
-            _checks.vector("tool_com_sensor_m", self.tool_com_sensor_m, 3),
+            checks.vector("tool_com_sensor_m", self.tool_com_sensor_m, 3),
         )
-        set_(self, "p_sensor_grasp_m", _checks.vector("p_sensor_grasp_m", self.p_sensor_grasp_m, 3))
+        set_(self, "p_sensor_grasp_m", checks.vector("p_sensor_grasp_m", self.p_sensor_grasp_m, 3))
         set_(
             self,
             "gravity_world_m_s2",
-            _checks.vector("gravity_world_m_s2", self.gravity_world_m_s2, 3),
+            checks.vector("gravity_world_m_s2", self.gravity_world_m_s2, 3),
         )
         if self.cutoff_hz is not None:
-            set_(self, "cutoff_hz", _checks.positive("cutoff_hz", self.cutoff_hz))
+            set_(self, "cutoff_hz", checks.positive("cutoff_hz", self.cutoff_hz))
         set_(
             self,
             "force_deadband_n",
-            _checks.non_negative("force_deadband_n", self.force_deadband_n),
+            checks.non_negative("force_deadband_n", self.force_deadband_n),
         )
         set_(
             self,
             "torque_deadband_nm",
-            _checks.non_negative("torque_deadband_nm", self.torque_deadband_nm),
+            checks.non_negative("torque_deadband_nm", self.torque_deadband_nm),
         )
 
 
@@ -120,7 +120,7 @@ class WrenchConditioner:
 
         ``(Rᵀ w, c × Rᵀ w)`` with ``w = m_tool g_world`` and ``c = tool_com_sensor_m``.
         """
-        R = _checks.rotation_matrix("R_world_sensor", R_world_sensor)
+        R = checks.rotation_matrix("R_world_sensor", R_world_sensor)
         g_s = R.T @ np.array(self._weight_world)  # (3,) tool weight, sensor frame [N]
         cx, cy, cz = self._com
         gx, gy, gz = g_s.tolist()
@@ -136,7 +136,7 @@ class WrenchConditioner:
             wrench_sensor: raw reading ``(f_s, m_s)``, sensor frame, shape (6,) [N, N·m].
             R_world_sensor: orientation of the sensor at the reading, shape (3, 3).
         """
-        reading = _checks.vector("wrench_sensor", wrench_sensor, 6)
+        reading = checks.vector("wrench_sensor", wrench_sensor, 6)
         self._bias = tuple((reading - self.predicted_tool_wrench(R_world_sensor)).tolist())
         self._filtered = None
 

@@ -21,10 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from pliant.control import _checks
+from pliant.control import checks
 from pliant.control.controller import WholeBodyController
 from pliant.control.supervisor import Status, SupervisorParams
-from pliant.errors import ParameterError
 from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
 from pliant.sim.kinematics import MujocoKinematics
@@ -114,18 +113,17 @@ class TrialSpec:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "v_d_m_s", _checks.real("v_d_m_s", self.v_d_m_s, 0.001, 0.2))
-        set_(self, "window_s", _checks.real("window_s", self.window_s, 0.05, 5.0))
-        set_(self, "d0_error_rad", _checks.real("d0_error_rad", self.d0_error_rad, 0.0, 1.5))
-        set_(self, "d0_roll_rad", _checks.real("d0_roll_rad", self.d0_roll_rad))
+        set_(self, "v_d_m_s", checks.real("v_d_m_s", self.v_d_m_s, 0.001, 0.2))
+        set_(self, "window_s", checks.real("window_s", self.window_s, 0.05, 5.0))
+        set_(self, "d0_error_rad", checks.real("d0_error_rad", self.d0_error_rad, 0.0, 1.5))
+        set_(self, "d0_roll_rad", checks.real("d0_roll_rad", self.d0_roll_rad))
         chosen = method(self.method)
         if self.project is None:
             set_(self, "project", chosen.project)
         for name in ("project", "fixed_base"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(f"{name} must be a bool, got {getattr(self, name)!r}")
+            checks.flag(name, getattr(self, name))
         goal = default_goal(self.mechanism) if self.goal is None else self.goal
-        set_(self, "goal", _checks.positive("goal", goal))
+        set_(self, "goal", checks.positive("goal", goal))
         if self.time_limit_s is None:
             path = (
                 goal
@@ -133,8 +131,8 @@ class TrialSpec:
                 else goal * self.mechanism.handle_radius_m
             )
             set_(self, "time_limit_s", 2.0 * path / self.v_d_m_s + 20.0)
-        set_(self, "time_limit_s", _checks.positive("time_limit_s", self.time_limit_s, 3600.0))
-        gear = _checks.real("encoder_gear_ratio", self.encoder_gear_ratio, 1.0, 1e4)
+        set_(self, "time_limit_s", checks.positive("time_limit_s", self.time_limit_s, 3600.0))
+        gear = checks.real("encoder_gear_ratio", self.encoder_gear_ratio, 1.0, 1e4)
         set_(self, "encoder_gear_ratio", gear)
 
     def describe(self) -> dict[str, Any]:

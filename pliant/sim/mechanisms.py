@@ -25,8 +25,9 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from pliant.control._checks import (
+from pliant.control.checks import (
     ArrayLike,
+    flag,
     non_negative,
     positive,
     positive_vector,
@@ -89,12 +90,6 @@ def _perpendicular(name: str, value: np.ndarray, other_name: str, other: np.ndar
             f"{name} must be perpendicular to {other_name}, got {name}·{other_name} = {cos:.3g}"
         )
     return unit_vector(name, value - cos * other, 3)
-
-
-def _flag(name: str, value: object) -> bool:
-    if not isinstance(value, bool):
-        raise ParameterError(f"{name} must be true or false, got {value!r}")
-    return value
 
 
 def _optional_size(name: str, value: ArrayLike | None) -> np.ndarray | None:
@@ -192,7 +187,7 @@ class Prismatic:
         _set(self, "handle_standoff_m", positive("handle_standoff_m", self.handle_standoff_m))
         _set(self, "carcass_size_m", _optional_size("carcass_size_m", self.carcass_size_m))
         _set(self, "carcass_center_m", _optional_point("carcass_center_m", self.carcass_center_m))
-        _set(self, "plinth", _flag("plinth", self.plinth))
+        _set(self, "plinth", flag("plinth", self.plinth))
         if latch.zone >= self.travel_m:
             raise ParameterError(f"latch.zone must be < travel_m = {self.travel_m}")
         if 0.0 < latch.breakaway_force_n < self.friction_n:
@@ -275,7 +270,7 @@ class Revolute:
         _set(self, "handle_standoff_m", positive("handle_standoff_m", self.handle_standoff_m))
         _set(self, "carcass_size_m", _optional_size("carcass_size_m", self.carcass_size_m))
         _set(self, "carcass_center_m", _optional_point("carcass_center_m", self.carcass_center_m))
-        _set(self, "plinth", _flag("plinth", self.plinth))
+        _set(self, "plinth", flag("plinth", self.plinth))
         if self.handle_radius_m > leaf[1]:
             raise ParameterError(
                 f"handle_radius_m = {self.handle_radius_m} must be <= the leaf width "

@@ -20,6 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from pliant.control import checks
 from pliant.errors import ParameterError
 
 ASSET_DIR = Path(__file__).parent / "assets" / "robot"
@@ -43,16 +44,10 @@ FT_FORCE_SENSOR = "ft_force"
 FT_TORQUE_SENSOR = "ft_torque"
 
 
-def _frozen(values: list[float]) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
-
-
 # Comfortable arm posture [rad]: elbow bent and down, hand 0.68 m in front of the base centre on
 # its centre line, 0.90 m above the floor, approaching along +x with the grasp z axis vertical
 # (a vertical bar). At least 0.3 rad from every joint limit.
-Q_ARM_READY: np.ndarray = _frozen([-1.392, 0.188, -0.28, 1.835, -0.26, -0.215, -0.498])  # (7,)
+Q_ARM_READY: np.ndarray = checks.frozen([-1.392, 0.188, -0.28, 1.835, -0.26, -0.215, -0.498])
 
 
 def load_robot_spec() -> mujoco.MjSpec:
@@ -74,12 +69,6 @@ def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
         kind = mujoco.mju_type2Str(obj)
         raise ParameterError(f"model has no {kind} named {name!r}")
     return index
-
-
-def _ints(values: list[int]) -> np.ndarray:
-    array = np.array(values, dtype=np.intp)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)
@@ -119,14 +108,14 @@ class RobotIndices:
         force_sensor = _id(model, mujoco.mjtObj.mjOBJ_SENSOR, FT_FORCE_SENSOR)
         torque_sensor = _id(model, mujoco.mjtObj.mjOBJ_SENSOR, FT_TORQUE_SENSOR)
         return cls(
-            qpos_adr=_ints(model.jnt_qposadr[joint_ids].tolist()),
-            dof_adr=_ints(model.jnt_dofadr[joint_ids].tolist()),
-            base_actuator_ids=_ints(base_ids),
-            arm_actuator_ids=_ints(arm_ids),
-            q_lower=_frozen(lower.tolist()),
-            q_upper=_frozen(upper.tolist()),
-            arm_torque_limit=_frozen((ctrl_max[arm_ids] * gear[arm_ids]).tolist()),
-            base_velocity_limit=_frozen(ctrl_max[base_ids].tolist()),
+            qpos_adr=checks.frozen(model.jnt_qposadr[joint_ids], dtype=np.intp),
+            dof_adr=checks.frozen(model.jnt_dofadr[joint_ids], dtype=np.intp),
+            base_actuator_ids=checks.frozen(base_ids, dtype=np.intp),
+            arm_actuator_ids=checks.frozen(arm_ids, dtype=np.intp),
+            q_lower=checks.frozen(lower),
+            q_upper=checks.frozen(upper),
+            arm_torque_limit=checks.frozen(ctrl_max[arm_ids] * gear[arm_ids]),
+            base_velocity_limit=checks.frozen(ctrl_max[base_ids]),
             grasp_site_id=_id(model, mujoco.mjtObj.mjOBJ_SITE, GRASP_SITE),
             ft_site_id=_id(model, mujoco.mjtObj.mjOBJ_SITE, FT_SITE),
             gripper_body_id=_id(model, mujoco.mjtObj.mjOBJ_BODY, GRIPPER_BODY),

@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import _checks
-from pliant.control._checks import ArrayLike
+from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
 COUNTS_PER_REV = 4096
@@ -40,7 +40,7 @@ class Encoders:
     """
 
     def __init__(self, resolution: ArrayLike) -> None:
-        self.resolution = _checks.positive_vector(
+        self.resolution = checks.positive_vector(
             "resolution", resolution, np.atleast_1d(resolution).size
         )
         self._q_prev: np.ndarray | None = None
@@ -96,7 +96,7 @@ class ForceTorqueNoise:
             "force_bias_max_n",
             "torque_bias_max_nm",
         ):
-            object.__setattr__(self, name, _checks.non_negative(name, getattr(self, name)))
+            object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
 
 
 NOISE_BLOCK = 1024

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from pliant.control import _checks
+from pliant.control import checks
 from pliant.errors import ParameterError, PliantError
 from pliant.sim.kinematics import MujocoKinematics, contiguous_index
 from pliant.sim.mechanisms import (
@@ -111,9 +111,9 @@ class GraspParams:
             "release_force_n",
             "release_torque_nm",
         ):
-            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+            object.__setattr__(self, name, checks.positive(name, getattr(self, name)))
         for name in ("damping_n_s_m", "rot_damping_nm_s_rad"):
-            object.__setattr__(self, name, _checks.non_negative(name, getattr(self, name)))
+            object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,10 +134,10 @@ class Placement:
     yaw_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "forward_m", _checks.real("forward_m", self.forward_m, -0.3, 0.3))
-        object.__setattr__(self, "lateral_m", _checks.real("lateral_m", self.lateral_m, -0.3, 0.3))
+        object.__setattr__(self, "forward_m", checks.real("forward_m", self.forward_m, -0.3, 0.3))
+        object.__setattr__(self, "lateral_m", checks.real("lateral_m", self.lateral_m, -0.3, 0.3))
         lim = math.pi / 4
-        object.__setattr__(self, "yaw_rad", _checks.real("yaw_rad", self.yaw_rad, -lim, lim))
+        object.__setattr__(self, "yaw_rad", checks.real("yaw_rad", self.yaw_rad, -lim, lim))
 
 
 class Measurement(NamedTuple):
@@ -260,7 +260,7 @@ class World:
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         timestep = float(self.model.opt.timestep)
-        substeps = round(_checks.positive("control_dt_s", control_dt_s, 0.1) / timestep)
+        substeps = round(checks.positive("control_dt_s", control_dt_s, 0.1) / timestep)
         if substeps < 1 or abs(substeps * timestep - control_dt_s) > 1e-9:
             raise ParameterError(
                 f"control_dt_s must be a multiple of the physics step {timestep} s, "
@@ -285,7 +285,7 @@ class World:
         self._gravity_qpos = contiguous_index(gravity_indices.qpos_adr)  # q in the gravity data
         self._gravity_arm_dofs = contiguous_index(gravity_indices.dof_adr[N_BASE:])
         self._gravity_out = np.empty(self._gravity_model.nv)  # (nv,) mj_rne output
-        gear = _checks.real("encoder_gear_ratio", encoder_gear_ratio, 1.0, 1e4)
+        gear = checks.real("encoder_gear_ratio", encoder_gear_ratio, 1.0, 1e4)
         resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, [REVOLUTE_RESOLUTION_RAD / gear] * 8]
         self.encoders = Encoders(resolution)
         self.q_start = self._place()

@@ -268,7 +268,7 @@ def test_path_fit_stores_no_zig_zag_from_a_jittering_hand() -> None:
 
 def test_path_fit_requires_the_position() -> None:
     source = PathFitDirectionParams(WINDOW_S, (1.0, 0.0, 0.0)).build()
-    with pytest.raises(ParameterError, match="p_hand_world"):
+    with pytest.raises(ParameterError, match="p_world_hand"):
         source.step(DT, np.zeros(3))
 
 

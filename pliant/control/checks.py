@@ -1,8 +1,9 @@
-"""Parameter checks shared by the control modules.
+"""Parameter checks: validate one value at construction and return it in canonical form.
 
-Each function validates one value at construction time and returns it in canonical form
-(float or a read-only float64 array). Every failure raises :class:`pliant.errors.ParameterError`
-(a :class:`ValueError`) whose message names the parameter and the expected range.
+Public, so that every package of pliant (and a user's own parameter classes) validates alike:
+each function returns a float, an int, a bool or a read-only float64 array, and every failure
+raises :class:`pliant.errors.ParameterError` (a :class:`ValueError`) whose message names the
+parameter and the expected range.
 """
 
 from __future__ import annotations
@@ -18,10 +19,18 @@ from pliant.errors import ParameterError
 ArrayLike = float | Sequence[float] | Sequence[Sequence[float]] | np.ndarray
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, dtype=float)  # own copy
+def frozen(array: ArrayLike, dtype: type = float) -> np.ndarray:
+    """A read-only copy of ``array`` (float64 unless ``dtype`` says otherwise)."""
+    array = np.array(array, dtype=dtype)  # own copy
     array.setflags(write=False)
     return array
+
+
+def flag(name: str, value: object) -> bool:
+    """A bool (``True`` or ``False``; no other truthy or falsy value)."""
+    if not isinstance(value, bool):
+        raise ParameterError(f"{name} must be a bool (true or false), got {value!r}")
+    return value
 
 
 def real(name: str, value: float, low: float = -math.inf, high: float = math.inf) -> float:
@@ -73,7 +82,7 @@ def vector(name: str, value: ArrayLike, size: int) -> np.ndarray:
         raise ParameterError(f"{name} must have shape ({size},), got shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ParameterError(f"{name} must be finite, got {array.tolist()}")
-    return _frozen(array)
+    return frozen(array)
 
 
 def non_negative_vector(name: str, value: ArrayLike, size: int) -> np.ndarray:
@@ -98,7 +107,7 @@ def unit_vector(name: str, value: ArrayLike, size: int = 3) -> np.ndarray:
     norm = float(np.linalg.norm(array))
     if norm < 1e-9:
         raise ParameterError(f"{name} must be a non-zero vector, got {array.tolist()}")
-    return _frozen(array / norm)
+    return frozen(array / norm)
 
 
 def spd_matrix(
@@ -138,7 +147,7 @@ def spd_matrix(
         raise ParameterError(
             f"{name} must be symmetric positive definite, smallest eigenvalue {smallest}"
         )
-    return _frozen(array)
+    return frozen(array)
 
 
 def rotation_matrix(name: str, value: ArrayLike) -> np.ndarray:
@@ -148,4 +157,4 @@ def rotation_matrix(name: str, value: ArrayLike) -> np.ndarray:
         raise ParameterError(f"{name} must be a finite 3x3 rotation matrix")
     if not np.allclose(array @ array.T, np.eye(3), atol=1e-6) or np.linalg.det(array) < 0.0:
         raise ParameterError(f"{name} must be orthonormal with determinant +1")
-    return _frozen(array)
+    return frozen(array)
