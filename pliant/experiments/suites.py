@@ -31,7 +31,6 @@ robot's set-up IK (``pliant.sim.world``).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any, NamedTuple
 
@@ -39,7 +38,7 @@ import numpy as np
 
 from pliant.errors import ParameterError
 from pliant.experiments.trial import TrialSpec
-from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute
+from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute, describe_mechanism
 from pliant.sim.world import Placement, PlacementError, World
 
 FAMILIES = ("drawer", "door_left", "door_right")
@@ -332,23 +331,6 @@ def family_of(name: str) -> str:
 
 
 # ------------------------------------------------------------------------------ describing
-
-
-def describe_mechanism(mechanism: Mechanism) -> dict[str, Any]:
-    """Every field of ``mechanism`` (the latch as a table) and its type, JSON-ready values.
-
-    Enough to rebuild it: ``mechanism_from_dict`` accepts the result once ``latch`` is
-    turned back into a :class:`Latch` and the ``None`` fields are dropped.
-    """
-    fields: dict[str, Any] = {"type": type(mechanism).__name__.lower()}
-    for field in dataclasses.fields(mechanism):
-        value = getattr(mechanism, field.name)
-        if isinstance(value, Latch):
-            value = dataclasses.asdict(value)
-        elif isinstance(value, np.ndarray):
-            value = value.tolist()
-        fields[field.name] = value
-    return fields
 
 
 def describe(spec: TrialSpec) -> dict[str, Any]:

@@ -1,0 +1,49 @@
+"""Ground truth of a mechanism: its opening, the handle's position and path tangent."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from pliant.sim.mechanisms.builder import MechanismNames
+
+
+class MechanismState(NamedTuple):
+    """Ground truth of a mechanism at one instant."""
+
+    q: float  # opening from closed [m] or [rad]
+    qdot: float  # opening rate [m/s] or [rad/s]
+    p_world_handle: np.ndarray  # (3,) handle point [m]
+    t_world_handle: np.ndarray  # (3,) unit tangent of the handle path, towards opening
+    arc_length_m: float  # distance the handle travelled along its path from closed [m]
+
+
+def mechanism_state(
+    model: mujoco.MjModel, data: mujoco.MjData, names: MechanismNames
+) -> MechanismState:
+    """The mechanism's state from ``data.qpos``/``qvel``.
+
+    Recomputes the kinematics of ``data`` (``mj_kinematics``, ``mj_comPos``; the simulation
+    state is unchanged) so that the handle pose matches q. The tangent is the column of the
+    handle site's Jacobian for the mechanism's dof, normalised; its norm (1 for a slide, the
+    radius for a hinge) converts q into the arc length.
+    """
+    joint = model.joint(names.joint)
+    dof, qadr = int(joint.dofadr[0]), int(joint.qposadr[0])
+    site = model.site(names.handle_site).id
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    jacp = np.zeros((3, model.nv))  # (3, nv)
+    mujoco.mj_jacSite(model, data, jacp, None, site)
+    column = jacp[:, dof]  # (3,)
+    scale = float(np.linalg.norm(column))
+    q = float(data.qpos[qadr])
+    return MechanismState(
+        q=q,
+        qdot=float(data.qvel[dof]),
+        p_world_handle=data.site_xpos[site].copy(),
+        t_world_handle=column / scale,
+        arc_length_m=q * scale,
+    )
