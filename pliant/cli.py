@@ -51,7 +51,8 @@ from pliant.sim.render import (
     launch_viewer,
     trial_camera,
 )
-from pliant.sim.world import ENCODER_GEAR_RATIO, PlacementError, World
+from pliant.sim.stance import PlacementError
+from pliant.sim.world import ENCODER_GEAR_RATIO, World
 
 VIDEO_FPS = 30
 FRAME_EVERY = 33  # control ticks between video frames: ~30 frames per simulated second at 1 kHz

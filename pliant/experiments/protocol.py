@@ -44,7 +44,7 @@ from pliant.errors import ParameterError, PliantError
 from pliant.experiments import journal
 from pliant.experiments.trial import OUTCOMES, TrialResult, TrialSpec, run_trial
 from pliant.sim.mechanisms import PRESETS
-from pliant.sim.world import Placement
+from pliant.sim.stance import Placement
 
 DEVICES = ("drawer", "cupboard_door", "microwave_door")
 """The paper's three devices, by their preset names."""

@@ -19,7 +19,7 @@ limits and a bottom-hinged one runs the elbow into the torso at 45–55°, short
 must open.
 
 **Reachability redraw.** Each trial's World is built once at generation time. When the arm
-cannot be posed on the handle (:class:`pliant.sim.world.PlacementError`), the robot starts in
+cannot be posed on the handle (:class:`pliant.sim.stance.PlacementError`), the robot starts in
 contact with the furniture, or the arm starts closer than :data:`START_CLEARANCE_M` to the
 robot's own base or torso, the placement is drawn again from the same stream, up to
 :data:`PLACEMENT_ATTEMPTS` times, then the mechanism with new placements, up to
@@ -39,7 +39,8 @@ import numpy as np
 from pliant.errors import ParameterError
 from pliant.experiments.trial import TrialSpec
 from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute, describe_mechanism
-from pliant.sim.world import Placement, PlacementError, World
+from pliant.sim.stance import Placement, PlacementError
+from pliant.sim.world import World
 
 FAMILIES = ("drawer", "door_left", "door_right")
 """The mechanism families, in the round-robin order of a suite."""

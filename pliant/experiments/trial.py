@@ -29,7 +29,8 @@ from pliant.experiments.params import controller_params
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic
 from pliant.sim.robot import ARM_JOINTS, GRASP_SITE, JOINTS, robot_model
-from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, Placement, World
+from pliant.sim.stance import Placement
+from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, World
 
 OUTCOMES = (
     "opened",
@@ -241,10 +242,14 @@ def run_trial(
         supervisor=SupervisorParams(),
         fixed_base=spec.fixed_base,
     )
-    joints = ARM_JOINTS if spec.fixed_base else JOINTS
     first = N_BASE if spec.fixed_base else 0  # the controller's q is q[first:]
-    # The controller knows the robot, not the world: kinematics of the robot model alone.
-    kinematics = MujocoKinematics(robot_model(), GRASP_SITE, joints)
+    # The controller knows the robot, not the world: kinematics of the robot model alone. The
+    # gravity feed-forward comes from the same model at the measured q; with the whole body
+    # that is the controller's own kinematics, whose evaluation at q then serves the tick too.
+    robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS)
+    kinematics = (
+        MujocoKinematics(robot_model(), GRASP_SITE, ARM_JOINTS) if spec.fixed_base else robot
+    )
     controller = WholeBodyController(params, kinematics)
     m = world.measure()
     controller.reset(m.q[first:], m.wrench_sensor)
@@ -260,13 +265,7 @@ def run_trial(
     for tick in range(round(spec.time_limit_s / dt)):
         m = world.measure()
         q = m.q[first:]
-        # Gravity feed-forward from the robot's model at the measured q. With the whole body
-        # that is the controller's own kinematics model: the same numbers as
-        # World.gravity_torque, and the kinematics it evaluates here serves the tick too.
-        if spec.fixed_base:
-            tau_ff = world.gravity_torque(m.q)
-        else:
-            tau_ff = kinematics.gravity_torque(q)[N_BASE:]
+        tau_ff = robot.gravity_torque(m.q)[N_BASE:]
         out = controller.step(dt, q, m.qdot[first:], m.wrench_sensor, tau_ff)
         world.step(out.tau_arm, base_command if spec.fixed_base else out.qdot_base)
         recorder.tick(tick, out)

@@ -1,31 +1,31 @@
 """The simulated world of a trial: the robot, one mechanism, the grasp, sensors and ground truth.
 
-A :class:`World` is built from a mechanism spec and a :class:`Placement`. It starts with the
-handle already grasped (reaching and grasping are out of scope, as in the paper), steps the
-physics at the control rate, and offers two strictly separate views:
+A :class:`World` is built from a mechanism spec and a :class:`~pliant.sim.stance.Placement`. It
+starts with the handle already grasped (reaching and grasping are out of scope, as in the
+paper), steps the physics at the control rate, and offers two strictly separate views:
 
 - :meth:`World.measure` -- what the controller may see: quantised encoders with
   finite-difference velocities and a noisy, biased F/T reading (Sec. III-A);
 - :meth:`World.truth` -- what only the evaluation may see: the mechanism's state and the true
   tangent of its handle path, the true interaction wrench, collisions.
 
-The grasp (:class:`GraspParams`) is a compliant six-axis spring-damper between the gripper's
+The grasp (:mod:`pliant.sim.grasp`) is a compliant six-axis spring-damper between the gripper's
 grasp site and the handle site, standing for the rubber-lined fingers of Sec. III-A. It is
 applied as a Cartesian wrench on both bodies (``xfrc_applied``), so the F/T sensor measures it
-like a real contact, and it releases for good when its force or moment exceeds a threshold.
+like a real contact, and it releases for good when its force or moment exceeds a threshold. The
+start (:mod:`pliant.sim.stance`) has the hand already on the handle.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from pliant.control import checks
-from pliant.errors import ParameterError, PliantError
+from pliant.errors import ParameterError
+from pliant.sim.grasp import GraspParams, GraspSpring
 from pliant.sim.kinematics import MujocoKinematics, contiguous_index
 from pliant.sim.mechanisms import (
     LatchController,
@@ -40,7 +40,6 @@ from pliant.sim.robot import (
     GRASP_SITE,
     GRIPPER_BODY,
     JOINTS,
-    Q_ARM_READY,
     TORSO_BODY,
     UPPER_ARM_BODY,
     RobotIndices,
@@ -54,6 +53,7 @@ from pliant.sim.sensors import (
     ForceTorqueNoise,
     ForceTorqueSensor,
 )
+from pliant.sim.stance import Placement, stance
 
 N_BASE = 3
 N_ARM = len(JOINTS) - N_BASE
@@ -67,77 +67,6 @@ joint-side encoders instead (one count = 2π/4096 rad, 0.9 mm at the hand); see
 
 BASE_LINEAR_RESOLUTION_M = 1e-5
 """Resolution of the base odometry in x and y [m] (wheel encoders through the kinematics)."""
-
-NOMINAL_REACH_M = 0.76
-"""Distance from the base centre to the handle, along the approach, of a nominal placement [m]:
-that of the hand in the ready posture :data:`pliant.sim.robot.Q_ARM_READY`."""
-
-
-PLACEMENT_MARGIN_RAD = 0.05
-"""Joint-limit margin kept by the set-up pose [rad]."""
-
-PLACEMENT_ATTEMPTS = 8
-"""Initial guesses tried by the set-up IK: the ready posture, then seeded random ones."""
-
-
-class PlacementError(PliantError):
-    """The robot cannot be posed on the handle at the requested placement."""
-
-
-@dataclass(frozen=True, eq=False)
-class GraspParams:
-    """The compliant grasp: a spring-damper between the grasp site and the handle site.
-
-    Attributes:
-        stiffness_n_m: translational stiffness [N/m], > 0 (rubber-lined fingers: ~10⁴).
-        damping_n_s_m: translational damping [N·s/m], >= 0.
-        rot_stiffness_nm_rad: rotational stiffness [N·m/rad], > 0.
-        rot_damping_nm_s_rad: rotational damping [N·m·s/rad], >= 0.
-        release_force_n: the grasp is lost when its force exceeds this [N], > 0.
-        release_torque_nm: the grasp is lost when its moment exceeds this [N·m], > 0.
-    """
-
-    stiffness_n_m: float = 1.0e4
-    damping_n_s_m: float = 60.0
-    rot_stiffness_nm_rad: float = 30.0
-    rot_damping_nm_s_rad: float = 0.3
-    release_force_n: float = 100.0
-    release_torque_nm: float = 15.0
-
-    def __post_init__(self) -> None:
-        for name in (
-            "stiffness_n_m",
-            "rot_stiffness_nm_rad",
-            "release_force_n",
-            "release_torque_nm",
-        ):
-            object.__setattr__(self, name, checks.positive(name, getattr(self, name)))
-        for name in ("damping_n_s_m", "rot_damping_nm_s_rad"):
-            object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
-
-
-@dataclass(frozen=True, eq=False)
-class Placement:
-    """Where the robot stands, relative to the nominal stance in front of the handle.
-
-    The nominal stance faces the handle's approach axis (its x axis projected on the floor) at
-    :data:`NOMINAL_REACH_M` from the handle. The offsets are in that nominal base frame.
-
-    Attributes:
-        forward_m: offset towards the device [m], in [-0.3, 0.3].
-        lateral_m: offset to the robot's left [m], in [-0.3, 0.3].
-        yaw_rad: extra heading [rad], in [-π/4, π/4].
-    """
-
-    forward_m: float = 0.0
-    lateral_m: float = 0.0
-    yaw_rad: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "forward_m", checks.real("forward_m", self.forward_m, -0.3, 0.3))
-        object.__setattr__(self, "lateral_m", checks.real("lateral_m", self.lateral_m, -0.3, 0.3))
-        lim = math.pi / 4
-        object.__setattr__(self, "yaw_rad", checks.real("yaw_rad", self.yaw_rad, -lim, lim))
 
 
 class Measurement(NamedTuple):
@@ -158,23 +87,8 @@ class GroundTruth(NamedTuple):
     q: np.ndarray  # (10,) exact robot configuration
 
 
-_SITE = mujoco.mjtObj.mjOBJ_SITE
-
 SELF_CLEARANCE_CAP_M = 0.10
 """The largest distance :meth:`World.self_clearance_m` reports [m] (beyond it, it says this)."""
-
-
-class _Scratch:
-    """Buffers reused by the per-step grasp computation (outputs of MuJoCo's C helpers)."""
-
-    def __init__(self) -> None:
-        self.v_grasp = np.empty(6)  # (ω, v) of the grasp site, world
-        self.v_handle = np.empty(6)  # (ω, v) of the handle site, world
-        self.quat_grasp = np.empty(4)
-        self.quat_handle = np.empty(4)
-        self.rot_local = np.empty(3)
-        self.raw = np.empty(6)
-        self.fromto = np.empty(6)  # mj_geomDistance's witness points
 
 
 class _Views:
@@ -193,12 +107,12 @@ class _Views:
         self.ft = contiguous_index([force, force + 1, force + 2, torque, torque + 1, torque + 2])
         self.p_grasp = data.site_xpos[world._grasp_site]  # (3,)
         self.p_handle = data.site_xpos[world._handle_site]  # (3,)
-        self.R_grasp = data.site_xmat[world._grasp_site]  # (9,) row-major
-        self.R_handle = data.site_xmat[world._handle_site]  # (9,)
         self.com_gripper = data.xipos[world._gripper]  # (3,) centre of mass of the gripper
         self.com_moving = data.xipos[world._moving]  # (3,) ... of the mechanism's moving part
         self.xfrc_gripper = data.xfrc_applied[world._gripper]  # (6,) (f, m) at the com
         self.xfrc_moving = data.xfrc_applied[world._moving]  # (6,)
+        self.raw = np.empty(6)  # the F/T reading before the sensor model
+        self.fromto = np.empty(6)  # mj_geomDistance's witness points
 
 
 def _cross(
@@ -208,16 +122,6 @@ def _cross(
     a0, a1, a2 = a
     b0, b1, b2 = b
     return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
-
-
-def _rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Rotation vector (world frame) that turns ``R`` into ``R_target`` [rad], shape (3,)."""
-    q_target, q = np.empty(4), np.empty(4)
-    mujoco.mju_mat2Quat(q_target, R_target.ravel())
-    mujoco.mju_mat2Quat(q, R.ravel())
-    local = np.empty(3)
-    mujoco.mju_subQuat(local, q_target, q)  # q * quat(local) = q_target, local in R's frame
-    return R @ local
 
 
 class World:
@@ -277,18 +181,16 @@ class World:
         self._robot_bodies = self._subtree(self.model.body(BASE_BODY).id)
         self._self_pairs = self._arm_body_pairs()
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
-        self._scratch = _Scratch()
         self._views = _Views(self.data, self)
-        self._gravity_model = robot_model()
-        self._gravity_data = mujoco.MjData(self._gravity_model)
-        gravity_indices = RobotIndices.from_model(self._gravity_model)
-        self._gravity_qpos = contiguous_index(gravity_indices.qpos_adr)  # q in the gravity data
-        self._gravity_arm_dofs = contiguous_index(gravity_indices.dof_adr[N_BASE:])
-        self._gravity_out = np.empty(self._gravity_model.nv)  # (nv,) mj_rne output
+        self._spring = GraspSpring(
+            self.grasp, self.model, self.data, self._grasp_site, self._handle_site
+        )
+        # The robot's own model, as a real robot's controller holds it (gravity feed-forward).
+        self._robot_kinematics = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS)
         gear = checks.real("encoder_gear_ratio", encoder_gear_ratio, 1.0, 1e4)
         resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, [REVOLUTE_RESOLUTION_RAD / gear] * 8]
         self.encoders = Encoders(resolution)
-        self.q_start = self._place()
+        self.q_start = stance(self.model, self._handle_site, self.placement)
         self.reset()
 
     # ---------------------------------------------------------------------------- set-up
@@ -312,99 +214,6 @@ class World:
         arm_geoms = [g for g in colliding if model.geom_bodyid[g] in arm]
         body_geoms = [g for g in colliding if model.geom_bodyid[g] in body]
         return tuple((a, b) for a in arm_geoms for b in body_geoms)
-
-    def _place(self) -> np.ndarray:
-        """Base pose from the placement, arm posed on the handle by IK; returns q (10,).
-
-        The nominal stance faces the handle's approach axis and is found by whole-body IK with
-        the base heading fixed: base (x, y) and arm move so that the hand is on the handle with
-        the arm as close as possible to the ready posture. The placement offsets then move the
-        base, and an arm-only IK re-poses the hand on the handle.
-        """
-        data = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, data)
-        p_handle = data.site_xpos[self._handle_site].copy()
-        R_handle = data.site_xmat[self._handle_site].reshape(3, 3).copy()
-        approach = R_handle[:2, 0]
-        if np.linalg.norm(approach) < 0.5:
-            raise PlacementError("the handle's approach axis is too steep to stand in front of")
-        yaw0 = math.atan2(approach[1], approach[0])
-        heading = np.array([math.cos(yaw0), math.sin(yaw0)])
-        left = np.array([-heading[1], heading[0]])
-        kinematics = MujocoKinematics(self.model, GRASP_SITE, JOINTS)
-        target = (p_handle, R_handle)
-        q = np.r_[p_handle[:2] - NOMINAL_REACH_M * heading, yaw0, Q_ARM_READY]
-        whole_body = np.r_[True, True, False, [True] * N_ARM]
-        q, residual = self._pose_hand(kinematics, q, target, whole_body, pull_to=Q_ARM_READY)
-        if residual[0] > 1e-3:
-            raise PlacementError(f"no nominal stance reaches the handle at {p_handle.round(3)}")
-        p = self.placement
-        q[:2] += p.forward_m * heading + p.lateral_m * left
-        q[2] += p.yaw_rad
-        arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
-        nominal_arm = q[N_BASE:].copy()
-        rng = np.random.default_rng(0)
-        best = (math.inf, math.inf)
-        for attempt in range(PLACEMENT_ATTEMPTS):
-            q[N_BASE:] = nominal_arm if attempt == 0 else rng.uniform(self._lower, self._upper)
-            q, residual = self._pose_hand(kinematics, q, target, arm_only, pull_to=None)
-            if residual[0] < 1e-5 and residual[1] < 1e-4:
-                return q
-            best = min(best, residual)
-        raise PlacementError(
-            f"cannot pose the arm on the handle from placement {self.placement}: residual "
-            f"{best[0] * 1e3:.1f} mm, {math.degrees(best[1]):.1f}° after {PLACEMENT_ATTEMPTS} "
-            "attempts"
-        )
-
-    @property
-    def _lower(self) -> np.ndarray:
-        return self.robot.q_lower[N_BASE:] + PLACEMENT_MARGIN_RAD
-
-    @property
-    def _upper(self) -> np.ndarray:
-        return self.robot.q_upper[N_BASE:] - PLACEMENT_MARGIN_RAD
-
-    def _pose_hand(
-        self,
-        kinematics: MujocoKinematics,
-        q: np.ndarray,
-        target: tuple[np.ndarray, np.ndarray],
-        free: np.ndarray,
-        pull_to: np.ndarray | None,
-        iterations: int = 400,
-    ) -> tuple[np.ndarray, tuple[float, float]]:
-        """Damped least-squares pose IK over the ``free`` joints, arm kept inside its ranges.
-
-        Joints on a bound leave the step (active set). For the first half of the iterations a
-        null-space pull moves the arm towards ``pull_to`` (default: the middle of its ranges);
-        the second half converges on the pose alone. Returns q and the residual (m, rad).
-        """
-        p_target, R_target = target
-        lower, upper = self._lower, self._upper
-        arm_goal = 0.5 * (lower + upper) if pull_to is None else pull_to
-        q = q.copy()
-        for iteration in range(iterations):
-            hand = kinematics.evaluate(q)
-            error = np.r_[
-                p_target - hand.p_world_hand, _rotation_error(R_target, hand.R_world_hand)
-            ]
-            residual = (float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:])))
-            if residual[0] < 1e-6 and residual[1] < 1e-5:
-                break
-            J = hand.J_world * free  # (6, 10), fixed joints zeroed
-            qa = q[N_BASE:]
-            gradient = J.T @ error
-            J[:, N_BASE:][:, (qa <= lower + 1e-9) & (gradient[N_BASE:] < 0.0)] = 0.0
-            J[:, N_BASE:][:, (qa >= upper - 1e-9) & (gradient[N_BASE:] > 0.0)] = 0.0
-            JJt = J @ J.T + 1e-4 * np.eye(6)
-            step = J.T @ np.linalg.solve(JJt, error)
-            if iteration < iterations // 2:
-                pull = np.r_[np.zeros(N_BASE), arm_goal - qa] * free
-                step += 0.05 * (pull - J.T @ np.linalg.solve(JJt, J @ pull))
-            q += step
-            q[N_BASE:] = np.clip(q[N_BASE:], lower, upper)
-        return q, residual
 
     def reset(self) -> None:
         """Back to the start: mechanism closed, arm on the handle, grasp held, at rest, no
@@ -451,12 +260,7 @@ class World:
         Computed on the robot's own model (not the world's), as a real robot's controller
         would from its measured joint angles; shape (7,).
         """
-        model, data = self._gravity_model, self._gravity_data
-        data.qpos[self._gravity_qpos] = q
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_rne(model, data, 0, self._gravity_out)
-        return self._gravity_out[self._gravity_arm_dofs].copy()
+        return self._robot_kinematics.gravity_torque(q)[N_BASE:]
 
     def step(self, tau_arm: np.ndarray, qdot_base: np.ndarray) -> None:
         """Advance one control period.
@@ -527,39 +331,12 @@ class World:
     ) -> tuple[float, float, float, float, float, float] | None:
         """The grasp wrench on the hand (f, m at the grasp point), world, for the handle at
         (hx, hy, hz); None (and the grasp released for good) past a release threshold."""
-        g, b, views = self.grasp, self._scratch, self._views
-        model, data = self.model, self.data
-        mujoco.mj_objectVelocity(model, data, _SITE, self._grasp_site, b.v_grasp, 0)
-        mujoco.mj_objectVelocity(model, data, _SITE, self._handle_site, b.v_handle, 0)
-        mujoco.mju_mat2Quat(b.quat_grasp, views.R_grasp)
-        mujoco.mju_mat2Quat(b.quat_handle, views.R_handle)
-        mujoco.mju_subQuat(b.rot_local, b.quat_handle, b.quat_grasp)  # in the grasp frame
-        # (ω, v) of the handle relative to the grasp site
-        hwx, hwy, hwz, hvx, hvy, hvz = b.v_handle.tolist()
-        gwx, gwy, gwz, gvx, gvy, gvz = b.v_grasp.tolist()
-        gx, gy, gz = views.p_grasp.tolist()
-        # The rotation error in world coordinates: R_world_grasp · rot_local.
-        r0, r1, r2, r3, r4, r5, r6, r7, r8 = views.R_grasp.tolist()
-        lx, ly, lz = b.rot_local.tolist()
-        rx = r0 * lx + r1 * ly + r2 * lz
-        ry = r3 * lx + r4 * ly + r5 * lz
-        rz = r6 * lx + r7 * ly + r8 * lz
-        k, c = g.stiffness_n_m, g.damping_n_s_m
-        kr, cr = g.rot_stiffness_nm_rad, g.rot_damping_nm_s_rad
-        fx = k * (hx - gx) + c * (hvx - gvx)
-        fy = k * (hy - gy) + c * (hvy - gvy)
-        fz = k * (hz - gz) + c * (hvz - gvz)
-        mx = kr * rx + cr * (hwx - gwx)
-        my = kr * ry + cr * (hwy - gwy)
-        mz = kr * rz + cr * (hwz - gwz)
-        if (
-            fx * fx + fy * fy + fz * fz > g.release_force_n**2
-            or mx * mx + my * my + mz * mz > g.release_torque_nm**2
-        ):
+        wrench = self._spring.wrench(hx, hy, hz)
+        if wrench is None:
             self.release_grasp()
             return None
-        self._grasp_wrench = np.array((fx, fy, fz, mx, my, mz))
-        return fx, fy, fz, mx, my, mz
+        self._grasp_wrench = np.array(wrench)
+        return wrench
 
     # ---------------------------------------------------------------------------- views
 
@@ -569,7 +346,7 @@ class World:
         reading: EncoderReading = self.encoders.read(self.control_dt_s, views.qpos_robot)
         # MuJoCo reports the arm's wrench on the gripper; a raw reading is the gripper's on
         # the sensor (docs/conventions.md): the opposite sign.
-        raw = np.negative(self.data.sensordata[views.ft], out=self._scratch.raw)
+        raw = np.negative(self.data.sensordata[views.ft], out=views.raw)
         wrench = self._ft.read(raw)
         return Measurement(reading.q, reading.qdot, wrench)
 
@@ -592,7 +369,7 @@ class World:
         first tenth of a second; :func:`pliant.experiments.suites.reachable` asks for more.
         """
         model, data = self.model, self.data
-        fromto = self._scratch.fromto
+        fromto = self._views.fromto
         clearance = SELF_CLEARANCE_CAP_M
         for arm_geom, body_geom in self._self_pairs:
             distance = mujoco.mj_geomDistance(model, data, arm_geom, body_geom, clearance, fromto)

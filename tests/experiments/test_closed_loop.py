@@ -10,7 +10,7 @@ import pytest
 
 from pliant.experiments.trial import TrialSpec, run_trial
 from pliant.sim.mechanisms import PRESETS, drawer
-from pliant.sim.world import Placement
+from pliant.sim.stance import Placement
 
 
 @pytest.mark.parametrize(

@@ -7,15 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from pliant.sim.grasp import GraspParams
 from pliant.sim.mechanisms import PRESETS, Latch, drawer
 from pliant.sim.sensors import ForceTorqueNoise
-from pliant.sim.world import (
-    SELF_CLEARANCE_CAP_M,
-    GraspParams,
-    Placement,
-    PlacementError,
-    World,
-)
+from pliant.sim.stance import Placement, PlacementError
+from pliant.sim.world import SELF_CLEARANCE_CAP_M, World
 
 NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
 KP = np.array([1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0])
