@@ -32,7 +32,6 @@ from pliant.experiments.methods import METHODS
 from pliant.experiments.protocol import (
     ABLATION_DIR,
     SUMMARY_MD,
-    RunnerError,
     ablation_description,
     paper_protocol,
     projection_ablation,
@@ -40,6 +39,7 @@ from pliant.experiments.protocol import (
     run_protocol,
     summarize,
 )
+from pliant.experiments.runner import RunnerError
 from pliant.experiments.suites import SUITES, suite_description
 from pliant.experiments.suites import suite as suite_trials
 from pliant.experiments.trial import TrialResult, TrialSpec, build_world, run_trial

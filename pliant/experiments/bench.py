@@ -2,7 +2,7 @@
 
 Each trial of a suite (:mod:`pliant.experiments.suites`) runs once per method of
 :data:`pliant.experiments.methods.METHODS`, the same spec with only the method changed, through
-the resumable runner of the protocol (:func:`pliant.experiments.protocol.run_trials`), on local
+the resumable runner (:func:`pliant.experiments.runner.run_trials`), on local
 processes or a Dask cluster. Layout of a benchmark directory::
 
     out/bench.json                    the plan: the suite's description, methods, trial names
@@ -30,14 +30,8 @@ from matplotlib.figure import Figure
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.methods import METHODS, method
-from pliant.experiments.protocol import (
-    Job,
-    Plan,
-    median_or_none,
-    metric_values,
-    outcome_counts,
-    run_trials,
-)
+from pliant.experiments.runner import Job, Plan, run_trials
+from pliant.experiments.statistics import median_or_none, metric_values, number, outcome_counts
 from pliant.experiments.suites import FAMILIES, describe, family_of
 from pliant.experiments.trial import TrialSpec
 
@@ -116,7 +110,7 @@ def run_bench(
         suite: the suite's description, stored in the plan and the summary.
 
     Returns:
-        As :func:`pliant.experiments.protocol.run_trials`.
+        As :func:`pliant.experiments.runner.run_trials`.
     """
     out = Path(out_dir)
     names = method_names(methods)
@@ -280,10 +274,6 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     return journal.json_ready(summary)
 
 
-def _number(value: float | None, digits: int = 1) -> str:
-    return "–" if value is None else f"{value:.{digits}f}"
-
-
 def _opened(stats: Mapping[str, Any]) -> str:
     text = f"{stats['successes']}/{stats['trials']}"
     if stats["success_rate"] is not None:
@@ -313,10 +303,10 @@ def markdown(summary: Mapping[str, Any]) -> str:
         )
         text += (
             f"| {name} | {_opened(stats)} "
-            f"| {_number(stats['median_peak_f_perp_n'])} / "
-            f"{_number(stats['p95_peak_f_perp_n'])} "
-            f"| {_number(stats['median_persistent_f_perp_n'], 2)} "
-            f"| {_number(stats['median_time_to_open_s'])} | {failed or '–'} |\n"
+            f"| {number(stats['median_peak_f_perp_n'])} / "
+            f"{number(stats['p95_peak_f_perp_n'])} "
+            f"| {number(stats['median_persistent_f_perp_n'], 2)} "
+            f"| {number(stats['median_time_to_open_s'])} | {failed or '–'} |\n"
         )
     families = list(next(iter(methods.values()))["families"]) if methods else []
     if families:
@@ -330,8 +320,8 @@ def markdown(summary: Mapping[str, Any]) -> str:
         text += (
             f"\nProjection, eq. (3), on the {projection['trials']} trials that both "
             f"`{projection['with']}` and `{projection['without']}` opened: median persistent "
-            f"f⊥ {_number(projection['median_persistent_f_perp_n_with'], 2)} N with, "
-            f"{_number(projection['median_persistent_f_perp_n_without'], 2)} N without"
+            f"f⊥ {number(projection['median_persistent_f_perp_n_with'], 2)} N with, "
+            f"{number(projection['median_persistent_f_perp_n_without'], 2)} N without"
         )
         ratio = projection["ratio"]
         text += f" (without / with: {ratio:.1f}).\n" if ratio is not None else ".\n"

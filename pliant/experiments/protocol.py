@@ -8,41 +8,33 @@ successful." (Sec. III-C), and the projection ablation of Fig. 6/7: the drawer w
 break-away force opened with and without eq. (3).
 
 :func:`paper_protocol` and :func:`projection_ablation` draw the trials, :func:`run_protocol`
-runs them over processes into a resumable journal (:mod:`pliant.experiments.journal`), and
-:func:`summarize` turns the journal into ``summary.json`` and ``summary.md``. The runner itself,
-:func:`run_trials`, takes any named trials (:class:`Job`) and runs them on local processes or on
-a Dask cluster; the benchmark (:mod:`pliant.experiments.bench`) uses it too.
+runs them over processes into a resumable journal (the runner of
+:mod:`pliant.experiments.runner`), and :func:`summarize` turns the journal into ``summary.json``
+and ``summary.md``.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import signal
-import statistics
-import time
-import traceback
-from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
-from multiprocessing import get_context
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
-from pliant.errors import ParameterError, PliantError
+from pliant.control import checks
+from pliant.errors import ParameterError
 from pliant.experiments import journal
-from pliant.experiments.trial import OUTCOMES, TrialResult, TrialSpec, run_trial
+from pliant.experiments.runner import Job, Plan, run_trials
+from pliant.experiments.statistics import (
+    maximum_or_none,
+    median_or_none,
+    metric_values,
+    number,
+    outcome_counts,
+)
+from pliant.experiments.trial import TrialSpec
 from pliant.sim.mechanisms import PRESETS
 from pliant.sim.stance import Placement
 
@@ -77,9 +69,6 @@ ABLATION_DIR = "ablation"
 
 _ABLATION_STREAM = len(DEVICES)  # random stream of the ablation, after those of the devices
 
-SCHEDULER_TIMEOUT_S = 10.0
-"""Time allowed to connect to a Dask scheduler [s]."""
-
 SUMMARY_JSON = "summary.json"
 SUMMARY_MD = "summary.md"
 
@@ -105,12 +94,6 @@ def _draw(seed: int, stream: int, index: int) -> tuple[Placement, float, float, 
     return placement, v_d, window, int(rng.integers(0, 2**31 - 1))
 
 
-def _check_count(name: str, value: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
-
-
 def paper_protocol(trials_per_device: int = 20, seed: int = 2010) -> list[tuple[str, TrialSpec]]:
     """The trials of Sec. III-C: ``trials_per_device`` for each of :data:`DEVICES`.
 
@@ -132,7 +115,7 @@ def paper_protocol(trials_per_device: int = 20, seed: int = 2010) -> list[tuple[
     Returns:
         (device name, spec) pairs, device by device, in index order.
     """
-    count = _check_count("trials_per_device", trials_per_device)
+    count = checks.positive_int("trials_per_device", trials_per_device)
     return [
         (device, _protocol_spec(device, seed, stream, index))
         for stream, device in enumerate(DEVICES)
@@ -183,7 +166,7 @@ def projection_ablation(seed: int = 2010, trials: int = 5) -> list[tuple[str, Tr
     as in :func:`paper_protocol`, from a stream of their own), so they differ only in the
     projection. Device names are :data:`ABLATION_LABELS`.
     """
-    count = _check_count("trials", trials)
+    count = checks.positive_int("trials", trials)
     return [
         (label, _protocol_spec(ABLATION_DEVICE, seed, _ABLATION_STREAM, index, project))
         for label, project in zip(ABLATION_LABELS, (True, False), strict=True)
@@ -200,252 +183,6 @@ def ablation_description(seed: int = 2010, trials: int = 5) -> dict[str, Any]:
         "mechanism": ABLATION_DEVICE,
         "project": {"with_projection": True, "without_projection": False},
     }
-
-
-# ------------------------------------------------------------------------------ running
-
-
-class RunnerError(PliantError):
-    """The worker processes or the cluster failed; every trial finished so far is journaled."""
-
-
-@dataclass(frozen=True, eq=False)
-class Job:
-    """One trial to run and journal as ``<folder>/<name>.json`` (and ``.npz``).
-
-    Attributes:
-        name: the journal name, ``/``-separated file names without suffix (``drawer-3``,
-            ``gated/drawer-0007``).
-        spec: the trial.
-        description: what identifies the trial, JSON-ready: the record's ``"spec"``. A record
-            under the same name with another description belongs to another run (refused).
-        tags: more fields of the record, JSON-ready (``device``, ``index``, ``method``...).
-    """
-
-    name: str
-    spec: TrialSpec
-    description: Mapping[str, Any]
-    tags: Mapping[str, Any]
-
-
-class Executed(NamedTuple):
-    """What running one trial gave: its result, or the error it raised (picklable)."""
-
-    result: TrialResult | None
-    error: str | None  # "Type: message" of the exception, None if it ran
-    traceback: str | None
-    wall_time_s: float
-
-
-class Plan(NamedTuple):
-    """A run's plan, written to ``path`` once the journal is known to belong to the run."""
-
-    path: Path
-    content: Mapping[str, Any]
-
-
-def execute_trial(spec: TrialSpec) -> Executed:
-    """Run one trial, catching what it raises. The entry point of worker processes and tasks.
-
-    Any exception of set-up or run (a PlacementError above all) is returned, not raised: the
-    trial stays visible in the journal and the summary as outcome ``"error"``, and a resumed
-    run tries it again.
-    """
-    started = time.perf_counter()
-    try:
-        result = run_trial(spec)
-    except Exception as error:  # journaled, never lost: see the docstring
-        return Executed(
-            None,
-            f"{type(error).__name__}: {error}",
-            traceback.format_exc(),
-            time.perf_counter() - started,
-        )
-    return Executed(result, None, None, time.perf_counter() - started)
-
-
-def _journal(folder: Path, job: Job, executed: Executed) -> str:
-    """Write the record (and the series) of ``job``; returns its outcome."""
-    record: dict[str, Any] = {**job.tags, "spec": job.description}
-    if executed.result is None:
-        record["result"] = {
-            "outcome": journal.ERROR,
-            "reason": executed.error,
-            "opening": None,
-            "goal": job.spec.goal,
-            "time_to_open_s": None,
-            "sim_time_s": None,
-            "wall_time_s": executed.wall_time_s,
-            "metrics": {},
-        }
-        record["traceback"] = executed.traceback
-        record["series"] = None
-    else:
-        series = executed.result.save_series(journal.series_file(folder, job.name))
-        record["result"] = executed.result.summary()
-        record["series"] = series.name
-    journal.write_json(journal.record_file(folder, job.name), record)
-    return str(record["result"]["outcome"])
-
-
-def _finished(folder: Path, job: Job) -> bool:
-    """Whether ``job`` has a record (other than an error) for this very trial.
-
-    A record of another trial under the same name means the folder belongs to another run:
-    ParameterError, rather than mixing the two.
-    """
-    path = journal.record_file(folder, job.name)
-    if not path.is_file():
-        return False
-    record = journal.read_json(path)
-    if record.get("spec") != journal.json_ready(job.description):
-        raise ParameterError(
-            f"{path} holds a different trial than {job.name} of this run; use another "
-            "output directory or delete it"
-        )
-    return record.get("result", {}).get("outcome") != journal.ERROR
-
-
-def run_trials(
-    jobs: Sequence[Job],
-    out_dir: str | os.PathLike[str],
-    workers: int | None = os.cpu_count(),
-    progress: bool = True,
-    label: str = "trials",
-    scheduler: str | None = None,
-    plan: Plan | None = None,
-) -> dict[str, Any]:
-    """Run ``jobs`` into the journal folder ``out_dir``, resumably, in parallel.
-
-    Each finished trial is journaled at once, by this process, as ``out_dir/<name>.json`` (its
-    description, result summary and tags) and ``out_dir/<name>.npz`` (its time series), each
-    written atomically. Trials already journaled (with a result, not an error) are skipped, so
-    an interrupted run loses no finished trial: run it again to resume.
-
-    Args:
-        jobs: the trials, with unique names.
-        out_dir: the journal folder (created if needed).
-        workers: local worker processes (spawned), >= 1; 1 runs the trials in this process.
-            Ignored with ``scheduler``.
-        progress: show a rich progress bar.
-        label: the progress bar's text.
-        scheduler: address of a Dask distributed scheduler (``tcp://host:8786``) to run the
-            trials on its workers instead (needs the ``cluster`` extra); journaled here.
-        plan: written after the journal has been checked, before any trial runs.
-
-    Returns:
-        ``{"ran": [names], "skipped": [names], "outcomes": {name: outcome of those that ran},
-        "wall_time_s": ...}``.
-
-    Raises:
-        ParameterError: bad arguments, or a journal of another run in ``out_dir``.
-        RunnerError: a worker process died or the cluster failed (the journal is kept).
-    """
-    started = time.perf_counter()
-    folder = Path(out_dir)
-    count = _check_count("workers", workers if workers is not None else 1)
-    names = [journal.check_name(job.name) for job in jobs]
-    if len(set(names)) != len(names):
-        raise ParameterError("trial names must be unique")
-    pending, skipped = [], []
-    for job in jobs:
-        if _finished(folder, job):
-            skipped.append(job.name)
-        else:
-            pending.append(job)
-    if plan is not None:
-        journal.write_json(plan.path, plan.content)
-    outcomes: dict[str, str] = {}
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, disable=not progress) as bar:
-        text = f"{label}: {len(pending)} trials" + (
-            f" ({len(skipped)} already done)" if skipped else ""
-        )
-        task = bar.add_task(text, total=len(pending))
-
-        def done(job: Job, executed: Executed) -> None:
-            outcomes[job.name] = _journal(folder, job, executed)
-            failed = sum(value != "opened" for value in outcomes.values())
-            bar.update(task, advance=1, description=f"{text}, {failed} not opened")
-
-        if scheduler is not None:
-            _run_dask(pending, scheduler, done)
-        elif count == 1 or len(pending) <= 1:
-            for job in pending:
-                done(job, execute_trial(job.spec))
-        else:
-            _run_pool(pending, min(count, len(pending)), done)
-    return {
-        "ran": [job.name for job in pending],
-        "skipped": skipped,
-        "outcomes": outcomes,
-        "wall_time_s": time.perf_counter() - started,
-    }
-
-
-def _worker_init() -> None:
-    """Ctrl-C ends a worker at once and quietly (its trial is lost, the journal is not)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _run_pool(jobs: list[Job], workers: int, done: Callable[[Job, Executed], None]) -> None:
-    """Run ``jobs`` on ``workers`` spawned processes, calling ``done(job, executed)`` each."""
-    context = get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
-        futures: dict[Future[Executed], Job] = {
-            pool.submit(execute_trial, job.spec): job for job in jobs
-        }
-        try:
-            while futures:
-                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    done(futures.pop(future), future.result())
-        except BrokenProcessPool as error:  # Ctrl-C (workers often die first), the OOM killer
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise RunnerError("a worker process died") from error
-        except BaseException:  # Ctrl-C: stop queued trials, keep the journal
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
-
-
-def _run_dask(jobs: list[Job], address: str, done: Callable[[Job, Executed], None]) -> None:
-    """Run ``jobs`` as tasks of the Dask scheduler at ``address``; ``done(job, executed)`` each.
-
-    Tasks run :func:`execute_trial` (importable on the workers: they need pliant installed,
-    with the ``sim`` extra); results come back here and are journaled as they complete. On
-    Ctrl-C or a failure the remaining tasks are cancelled.
-    """
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise ParameterError(
-            "a scheduler needs the 'distributed' package: pip install 'pliant[cluster]'"
-        ) from None
-    try:
-        client = Client(address, timeout=f"{SCHEDULER_TIMEOUT_S}s")
-    except (OSError, TimeoutError, ValueError) as error:
-        raise RunnerError(f"cannot connect to the Dask scheduler at {address!r}: {error}") from None
-    with client:
-        futures = {client.submit(execute_trial, job.spec, pure=False): job for job in jobs}
-        try:
-            for future in as_completed(futures):
-                job = futures.pop(future)
-                try:
-                    executed = future.result()
-                except Exception as error:  # a lost worker, a dropped connection...
-                    raise RunnerError(
-                        f"the cluster failed on {job.name}: {type(error).__name__}: {error}"
-                    ) from error
-                done(job, executed)
-        except BaseException:
-            client.cancel(list(futures))
-            raise
 
 
 def _protocol_jobs(trials: Sequence[tuple[str, TrialSpec]]) -> list[Job]:
@@ -500,37 +237,6 @@ def run_protocol(
 
 # ----------------------------------------------------------------------------- summary
 
-_ALL_OUTCOMES = (*OUTCOMES, journal.ERROR)
-
-
-def metric_values(records: list[dict[str, Any]], key: str) -> list[float]:
-    """The non-None values of ``key`` (a metric, or ``time_to_open_s``) over ``records``."""
-    values = []
-    for record in records:
-        result = record["result"]
-        value = result.get(key) if key == "time_to_open_s" else result["metrics"].get(key)
-        if value is not None:
-            values.append(float(value))
-    return values
-
-
-def median_or_none(values: list[float]) -> float | None:
-    """The median of ``values``, None if there are none."""
-    return statistics.median(values) if values else None
-
-
-def outcome_counts(records: list[dict[str, Any]]) -> dict[str, int]:
-    """How many of ``records`` ended in each outcome (every outcome and ``error`` listed)."""
-    outcomes = dict.fromkeys(_ALL_OUTCOMES, 0)
-    for record in records:
-        outcome = record["result"]["outcome"]
-        outcomes[outcome] = outcomes.get(outcome, 0) + 1
-    return outcomes
-
-
-def _maximum(values: list[float]) -> float | None:
-    return max(values) if values else None
-
 
 def _stats(records: list[dict[str, Any]], missing: int) -> dict[str, Any]:
     """Counts and force/time statistics of ``records`` (None values ignored; None if none)."""
@@ -544,11 +250,11 @@ def _stats(records: list[dict[str, Any]], missing: int) -> dict[str, Any]:
         "missing": missing,
         "outcomes": outcomes,
         "median_peak_f_perp_n": median_or_none(peak_perp),
-        "max_peak_f_perp_n": _maximum(peak_perp),
+        "max_peak_f_perp_n": maximum_or_none(peak_perp),
         "median_persistent_f_perp_n": median_or_none(persistent),
-        "max_persistent_f_perp_n": _maximum(persistent),
+        "max_persistent_f_perp_n": maximum_or_none(persistent),
         "median_peak_force_n": median_or_none(peak_force),
-        "max_peak_force_n": _maximum(peak_force),
+        "max_peak_force_n": maximum_or_none(peak_force),
         "median_time_to_open_s": median_or_none(metric_values(records, "time_to_open_s")),
         "median_direction_convergence_s": median_or_none(
             metric_values(records, "direction_convergence_s")
@@ -608,10 +314,6 @@ def summarize(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     return journal.json_ready(summary)
 
 
-def _number(value: float | None, digits: int = 1) -> str:
-    return "–" if value is None else f"{value:.{digits}f}"
-
-
 def markdown(summary: Mapping[str, Any]) -> str:
     """The summary as markdown: the results table, the failures, the ablation if any."""
     header = (
@@ -626,10 +328,10 @@ def markdown(summary: Mapping[str, Any]) -> str:
             count += f" ({stats['missing']} missing)"
         rows.append(
             f"| {name} | {count} "
-            f"| {_number(stats['median_peak_f_perp_n'])} / {_number(stats['max_peak_f_perp_n'])} "
-            f"| {_number(stats['median_persistent_f_perp_n'])} "
-            f"| {_number(stats['median_peak_force_n'])} / {_number(stats['max_peak_force_n'])} "
-            f"| {_number(stats['median_time_to_open_s'])} |\n"
+            f"| {number(stats['median_peak_f_perp_n'])} / {number(stats['max_peak_f_perp_n'])} "
+            f"| {number(stats['median_persistent_f_perp_n'])} "
+            f"| {number(stats['median_peak_force_n'])} / {number(stats['max_peak_force_n'])} "
+            f"| {number(stats['median_time_to_open_s'])} |\n"
         )
     text = header + "".join(rows)
     if summary["failures"]:
@@ -646,8 +348,8 @@ def markdown(summary: Mapping[str, Any]) -> str:
         for name, stats in ablation["devices"].items():
             text += (
                 f"| {name} | {stats['successes']}/{stats['trials']} "
-                f"| {_number(stats['median_persistent_f_perp_n'])} / "
-                f"{_number(stats['max_persistent_f_perp_n'])} "
-                f"| {_number(stats['median_peak_f_perp_n'])} |\n"
+                f"| {number(stats['median_persistent_f_perp_n'])} / "
+                f"{number(stats['max_persistent_f_perp_n'])} "
+                f"| {number(stats['median_peak_f_perp_n'])} |\n"
             )
     return text

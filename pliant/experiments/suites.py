@@ -36,6 +36,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from pliant.control import checks
 from pliant.errors import ParameterError
 from pliant.experiments.trial import TrialSpec
 from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute, describe_mechanism
@@ -292,15 +293,9 @@ def suite_def(name: str) -> SuiteDef:
         raise ParameterError(f"suite must be one of {', '.join(SUITES)}, got {name!r}") from None
 
 
-def _check_trials(trials: int) -> int:
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ParameterError(f"trials must be an integer >= 1, got {trials!r}")
-    return trials
-
-
 def generate(seed: int, trials: int) -> list[SuiteTrial]:
     """Trials 0 … ``trials`` − 1 of the suite of ``seed`` (see :func:`draw_trial`)."""
-    return [draw_trial(seed, index) for index in range(_check_trials(trials))]
+    return [draw_trial(seed, index) for index in range(checks.positive_int("trials", trials))]
 
 
 def suite(name: str, trials: int | None = None) -> list[tuple[str, TrialSpec]]:
@@ -312,7 +307,7 @@ def suite(name: str, trials: int | None = None) -> list[tuple[str, TrialSpec]]:
             same trials as in the whole suite.
     """
     definition = suite_def(name)
-    count = definition.trials if trials is None else _check_trials(trials)
+    count = definition.trials if trials is None else checks.positive_int("trials", trials)
     if count > definition.trials:
         raise ParameterError(
             f"trials must be <= {definition.trials}, the size of suite {name!r}, got {count}"
