@@ -159,6 +159,18 @@ class MovingAverage:
         return np.array([s * inv_total for s in sums])
 
 
+def check_source_fields(params: object) -> None:
+    """Validate, in place, the fields every direction source's (frozen) parameters have.
+
+    ``window_s`` > 0 [s] (the SMA reported as ``v_filtered``), ``d0`` non-zero (stored as a
+    read-only unit vector), ``nominal_dt_s`` > 0 [s]; ParameterError naming the field otherwise.
+    """
+    set_ = object.__setattr__
+    set_(params, "window_s", checks.positive("window_s", params.window_s))
+    set_(params, "d0", checks.unit_vector("d0", params.d0))
+    set_(params, "nominal_dt_s", checks.positive("nominal_dt_s", params.nominal_dt_s))
+
+
 @dataclass(frozen=True, eq=False)
 class DirectionEstimatorParams:
     """Parameters of the motion-direction estimate (Sec. II-C, III-B).
@@ -206,9 +218,8 @@ class DirectionEstimatorParams:
     cos_max_turn: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        check_source_fields(self)
         set_ = object.__setattr__
-        set_(self, "window_s", checks.positive("window_s", self.window_s))
-        set_(self, "d0", checks.unit_vector("d0", self.d0))
         set_(self, "deadzone_m_s", checks.non_negative("deadzone_m_s", self.deadzone_m_s))
         set_(self, "min_speed_m_s", checks.positive("min_speed_m_s", self.min_speed_m_s))
         set_(
@@ -218,7 +229,6 @@ class DirectionEstimatorParams:
         )
         checks.flag("reject_reversal", self.reject_reversal)
         set_(self, "max_turn_rad", checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
-        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
 
     @classmethod

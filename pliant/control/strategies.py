@@ -32,17 +32,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from pliant.control import checks
+from pliant.control.articulation import Circle, Line, fit_path
 from pliant.control.checks import ArrayLike
-from pliant.control.estimator import DirectionEstimate, MovingAverage, MovingAverageParams
+from pliant.control.estimator import (
+    DirectionEstimate,
+    MovingAverage,
+    MovingAverageParams,
+    check_source_fields,
+)
 from pliant.errors import ParameterError
-
-#: Ratio of the second to the first singular value of the centred path points below which the
-#: points are collinear to round-off and no plane (hence no circle) is defined.
-COLLINEAR_RATIO = 1e-9
-
-#: A circle is fitted to the path only if it brings the RMS distance of the points down to less
-#: than the line's divided by this: curvature the noise could have made is not believed.
-CURVATURE_SIGNIFICANCE = 2.0
 
 
 def _velocity_average(window_s: float, nominal_dt_s: float) -> MovingAverage:
@@ -75,10 +73,7 @@ class FixedDirectionParams:
     nominal_dt_s: float = 1e-3
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "window_s", checks.positive("window_s", self.window_s))
-        set_(self, "d0", checks.unit_vector("d0", self.d0))
-        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
+        check_source_fields(self)
 
     def build(self) -> FixedDirection:
         """The direction source these parameters describe."""
@@ -165,9 +160,8 @@ class PathFitDirectionParams:
     nominal_dt_s: float = 1e-3
 
     def __post_init__(self) -> None:
+        check_source_fields(self)
         set_ = object.__setattr__
-        set_(self, "window_s", checks.positive("window_s", self.window_s))
-        set_(self, "d0", checks.unit_vector("d0", self.d0))
         set_(self, "point_spacing_m", checks.positive("point_spacing_m", self.point_spacing_m))
         min_points = checks.positive_int("min_points", self.min_points)
         if min_points < 3:
@@ -182,7 +176,6 @@ class PathFitDirectionParams:
             )
         set_(self, "history_m", history)
         set_(self, "max_radius_m", checks.positive("max_radius_m", self.max_radius_m))
-        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
 
     def build(self) -> PathFitDirection:
         """The direction source these parameters describe."""
@@ -327,86 +320,6 @@ class PathFitDirection:
             self._direction = model.direction
 
 
-@dataclass(frozen=True, eq=False)
-class Circle:
-    """A circle in 3-D fitted to a path, its axis oriented along the motion.
-
-    Attributes:
-        centre: centre, shape (3,) [m].
-        axis: unit normal of the circle's plane, oriented so that ``axis × (p − centre)``
-            points along the motion, shape (3,).
-        radius_m: radius [m].
-    """
-
-    centre: np.ndarray
-    axis: np.ndarray
-    radius_m: float
-
-
-@dataclass(frozen=True, eq=False)
-class Line:
-    """A straight path: its unit direction, oriented along the motion, shape (3,), read-only."""
-
-    direction: np.ndarray
-
-
-def fit_path(points: np.ndarray, max_radius_m: float) -> Circle | Line:
-    """Fit a circle, or a line, to a path given oldest point first (:class:`PathFitDirection`).
-
-    Plane: the least-squares plane through the centred points, spanned by the right singular
-    vectors e1, e2 of the two largest singular values; the circle's axis is ±(e1 × e2). Circle: in
-    the plane's coordinates ``(u, w)``, Kåsa's algebraic fit, the linear least squares
-    ``2 a u + 2 b w + c = u² + w²`` with centre ``(a, b)`` and radius ``√(c + a² + b²)``
-    (I. Kåsa, IEEE Trans. Instrum. Meas. 25(1), 1976), in centred coordinates so that it is well
-    conditioned. Line: the principal direction (first right singular vector).
-
-    The circle is kept only if (i) the points are not collinear to round-off (the second
-    singular value exceeds :data:`COLLINEAR_RATIO` times the first), (ii) its radius is at most
-    ``max_radius_m`` and (iii) its curvature is significant: its RMS distance to the points is
-    below ``1 /`` :data:`CURVATURE_SIGNIFICANCE` of the line's. Otherwise the line is returned:
-    a circle fitted to noise around a short, nearly straight path lies in an arbitrary plane
-    and its tangent is not to be trusted, while the line's is at worst half the arc's angle off.
-
-    Orientation: the line's direction, or the circle's tangent at the newest point, has a
-    non-negative component along the chord from the oldest to the newest point.
-
-    Args:
-        points: the path, shape (n, 3) with n >= 3 [m], oldest first, finite.
-        max_radius_m: largest radius accepted as a circle [m], > 0.
-
-    Returns:
-        The :class:`Circle` or :class:`Line`.
-    """
-    centroid = points.mean(axis=0)  # (3,)
-    centred = points - centroid  # (n, 3)
-    _, singular, vt = np.linalg.svd(centred, full_matrices=False)  # vt rows: e1, e2, normal
-    chord = points[-1] - points[0]  # (3,)
-    if singular[1] > COLLINEAR_RATIO * singular[0]:
-        uw = centred @ vt[:2].T  # (n, 2) in-plane coordinates [m]
-        design = np.column_stack((2.0 * uw, np.ones(len(points))))  # (n, 3)
-        (a, b, c), *_ = np.linalg.lstsq(design, (uw * uw).sum(axis=1))
-        radius_sq = c + a * a + b * b
-        if 0.0 < radius_sq <= max_radius_m**2:
-            radius = math.sqrt(radius_sq)
-            radial = np.hypot(uw[:, 0] - a, uw[:, 1] - b) - radius  # (n,) in-plane residuals
-            circle_sq = float(radial @ radial) + singular[2] ** 2
-            line_sq = singular[1] ** 2 + singular[2] ** 2
-            if line_sq > CURVATURE_SIGNIFICANCE**2 * circle_sq:
-                centre = centroid + a * vt[0] + b * vt[1]
-                # For the axis e1 × e2 the tangent at the newest point (u, w) from the centre is
-                # u e2 − w e1; flip the axis if that opposes the chord.
-                (x1, y1, z1), (x2, y2, z2) = vt[0].tolist(), vt[1].tolist()
-                axis = np.array((y1 * z2 - z1 * y2, z1 * x2 - x1 * z2, x1 * y2 - y1 * x2))
-                u, w = uw[-1, 0] - a, uw[-1, 1] - b
-                if float((u * vt[1] - w * vt[0]) @ chord) < 0.0:
-                    axis = -axis
-                return Circle(centre, axis, radius)
-    direction = vt[0] if float(vt[0] @ chord) >= 0.0 else -vt[0]
-    direction = np.array(direction)
-    direction.setflags(write=False)
-    return Line(direction)
-
-
 # ------------------------------------------------------------------------------ force adaptive
 
 
@@ -451,9 +364,8 @@ class ForceAdaptiveDirectionParams:
     nominal_dt_s: float = 1e-3
 
     def __post_init__(self) -> None:
+        check_source_fields(self)
         set_ = object.__setattr__
-        set_(self, "window_s", checks.positive("window_s", self.window_s))
-        set_(self, "d0", checks.unit_vector("d0", self.d0))
         set_(self, "gain_rad_s_n", checks.positive("gain_rad_s_n", self.gain_rad_s_n))
         set_(
             self,
@@ -461,7 +373,6 @@ class ForceAdaptiveDirectionParams:
             checks.non_negative("force_deadband_n", self.force_deadband_n),
         )
         set_(self, "min_speed_m_s", checks.positive("min_speed_m_s", self.min_speed_m_s))
-        set_(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
 
     def build(self) -> ForceAdaptiveDirection:
         """The direction source these parameters describe."""

@@ -9,17 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pliant.control.articulation import Circle, Line
 from pliant.control.estimator import DirectionEstimate, MovingAverage, MovingAverageParams
 from pliant.control.operator import MechanismOperator, OperatorParams
 from pliant.control.strategies import (
-    Circle,
     FixedDirection,
     FixedDirectionParams,
     ForceAdaptiveDirectionParams,
-    Line,
     PathFitDirection,
     PathFitDirectionParams,
-    fit_path,
 )
 from pliant.errors import ParameterError
 
@@ -270,24 +268,6 @@ def test_path_fit_requires_the_position() -> None:
     source = PathFitDirectionParams(WINDOW_S, (1.0, 0.0, 0.0)).build()
     with pytest.raises(ParameterError, match="p_world_hand"):
         source.step(DT, np.zeros(3))
-
-
-def test_fit_path_circle_line_and_orientation() -> None:
-    th = np.linspace(0.0, 0.3, 20)
-    arc = np.column_stack((np.cos(th), np.sin(th), np.full_like(th, 2.0)))  # radius 1, axis z
-    circle = fit_path(arc, 3.0)
-    assert isinstance(circle, Circle)
-    np.testing.assert_allclose(circle.centre, [0.0, 0.0, 2.0], atol=1e-9)
-    np.testing.assert_allclose(circle.axis, [0.0, 0.0, 1.0], atol=1e-9)  # counter-clockwise
-    reversed_circle = fit_path(arc[::-1], 3.0)
-    assert isinstance(reversed_circle, Circle)
-    np.testing.assert_allclose(reversed_circle.axis, [0.0, 0.0, -1.0], atol=1e-9)
-    too_big = fit_path(arc, 0.5)  # radius above max_radius_m: a line along the chord
-    assert isinstance(too_big, Line)
-    assert angle_deg(too_big.direction, arc[-1] - arc[0]) < 1.0
-    line = fit_path(np.outer(np.arange(10.0), [0.0, -0.6, 0.8]), 3.0)
-    assert isinstance(line, Line)
-    np.testing.assert_allclose(line.direction, [0.0, -0.6, 0.8], atol=1e-12)
 
 
 # --- force adaptive ------------------------------------------------------------------------
