@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -327,6 +327,27 @@ def _outside(values: list[float], lower: list[float], upper: list[float]) -> boo
     return False
 
 
+class Sample(NamedTuple):
+    """One stored sample of a trial's time series: ground truth, world frame."""
+
+    t_s: float  # simulated time [s]
+    opening: float  # the mechanism's opening q [m or rad]
+    arc_length_m: float  # handle travel along its path [m]
+    f_par_n: float  # grasp force along the true path tangent [N]
+    f_perp_n: float  # ... and its norm across it [N]
+    f_norm_n: float  # the grasp force's norm [N]
+    direction_error_deg: float  # angle between the estimate d and the tangent (NaN: no d) [deg]
+    direction: tuple[float, float, float]  # the controller's d (NaN: invalid input)
+    tangent: tuple[float, float, float]  # the true unit tangent of the handle path
+    base: tuple[float, float, float]  # the base pose (x [m], y [m], yaw [rad])
+
+
+SERIES_SHAPES: dict[str, tuple[int, ...]] = {
+    name: (3,) if name in ("direction", "tangent", "base") else () for name in Sample._fields
+}
+"""The arrays of :attr:`TrialResult.series`: one per :class:`Sample` field, shape (n, *this)."""
+
+
 class _Recorder:
     """Ground-truth signals every tick (cheap ones) and every SAMPLE_EVERY ticks (the rest)."""
 
@@ -337,7 +358,7 @@ class _Recorder:
         self.opening = 0.0
         self.peak_force_n = 0.0
         self.min_margin_rad = math.inf
-        self._rows: list[tuple[float, ...]] = []
+        self._samples: list[Sample] = []
         self._lower = world.robot.q_lower[N_BASE:]
         self._upper = world.robot.q_upper[N_BASE:]
 
@@ -362,38 +383,31 @@ class _Recorder:
         f_perp = math.sqrt(across.dot(across))
         if out.operator is not None:
             direction = out.operator.direction
-            d = direction.tolist()
+            d = tuple(direction.tolist())
             err = math.degrees(math.acos(max(-1.0, min(1.0, float(direction @ tangent)))))
         else:
-            d, err = [math.nan] * 3, math.nan
-        self._rows.append(
-            (
-                world.time_s,
-                truth.mechanism.q,
-                truth.mechanism.arc_length_m,
-                f_par,
-                f_perp,
-                math.sqrt(f_true.dot(f_true)),
-                err,
-                *d,
-                *tangent.tolist(),
-                *truth.q[:N_BASE].tolist(),
+            d, err = (math.nan,) * 3, math.nan
+        self._samples.append(
+            Sample(
+                t_s=world.time_s,
+                opening=truth.mechanism.q,
+                arc_length_m=truth.mechanism.arc_length_m,
+                f_par_n=f_par,
+                f_perp_n=f_perp,
+                f_norm_n=math.sqrt(f_true.dot(f_true)),
+                direction_error_deg=err,
+                direction=d,
+                tangent=tuple(tangent.tolist()),
+                base=tuple(truth.q[:N_BASE].tolist()),
             )
         )
 
     def series(self) -> dict[str, np.ndarray]:
-        rows = np.array(self._rows, dtype=float).reshape(-1, 16)
+        """The samples as one array per field (:data:`SERIES_SHAPES`)."""
+        columns = zip(*self._samples, strict=True) if self._samples else [()] * len(Sample._fields)
         return {
-            "t_s": rows[:, 0],
-            "opening": rows[:, 1],
-            "arc_length_m": rows[:, 2],
-            "f_par_n": rows[:, 3],
-            "f_perp_n": rows[:, 4],
-            "f_norm_n": rows[:, 5],
-            "direction_error_deg": rows[:, 6],
-            "direction": rows[:, 7:10],
-            "tangent": rows[:, 10:13],
-            "base": rows[:, 13:16],
+            name: np.array(column, dtype=float).reshape(-1, *SERIES_SHAPES[name])
+            for name, column in zip(Sample._fields, columns, strict=True)
         }
 
 
