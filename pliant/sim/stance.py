@@ -139,9 +139,9 @@ def pose_hand(
 ) -> tuple[np.ndarray, tuple[float, float]]:
     """Damped least-squares pose IK over the ``free`` joints, arm kept inside its ranges.
 
-    Joints on a bound leave the step (active set). For the first half of the iterations a
-    null-space pull moves the arm towards ``pull_to`` (default: the middle of its ranges);
-    the second half converges on the pose alone.
+    Free arm joints are kept within ``limits``; joints on a bound leave the step (active set).
+    For the first half of the iterations a null-space pull moves the arm towards ``pull_to``
+    (default: the middle of its ranges); the second half converges on the pose alone.
 
     Args:
         kinematics: the hand of the world's model.
@@ -158,6 +158,7 @@ def pose_hand(
     p_target, R_target = target
     lower, upper = limits
     arm_goal = 0.5 * (lower + upper) if pull_to is None else pull_to
+    free_arm = free[N_BASE:]  # (7,) a joint that is not free is never moved, even by the clip
     q = q.copy()
     for iteration in range(iterations):
         hand = kinematics.evaluate(q)
@@ -176,5 +177,5 @@ def pose_hand(
             pull = np.r_[np.zeros(N_BASE), arm_goal - qa] * free
             step += 0.05 * (pull - J.T @ np.linalg.solve(JJt, J @ pull))
         q += step
-        q[N_BASE:] = np.clip(q[N_BASE:], lower, upper)
+        q[N_BASE:] = np.where(free_arm, np.clip(q[N_BASE:], lower, upper), q[N_BASE:])
     return q, residual

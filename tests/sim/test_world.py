@@ -1,4 +1,6 @@
-"""Tests of the trial world: placement, grasp, sensors through the world, ground truth."""
+"""Tests of the trial world: holding still, sensors through the world, ground truth.
+
+The start pose is tested in test_stance.py, the grasp spring in test_grasp.py."""
 
 import dataclasses
 import math
@@ -7,10 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from pliant.sim.grasp import GraspParams
 from pliant.sim.mechanisms import PRESETS, Latch, drawer
 from pliant.sim.sensors import ForceTorqueNoise
-from pliant.sim.stance import Placement, PlacementError
 from pliant.sim.world import SELF_CLEARANCE_CAP_M, World
 
 NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
@@ -40,27 +40,6 @@ def hold(world, seconds):
     for _ in range(round(seconds / world.control_dt_s)):
         m = holder.tick()
     return m
-
-
-@pytest.mark.parametrize("preset", sorted(PRESETS))
-@pytest.mark.parametrize(
-    "placement", [Placement(), Placement(0.1, -0.1, 0.26), Placement(-0.1, 0.1, -0.26)]
-)
-def test_placement_poses_the_hand_on_the_handle_within_limits(preset, placement):
-    world = World(PRESETS[preset](), placement)
-    q = world.q_start
-    lower, upper = world.robot.q_lower, world.robot.q_upper
-    assert np.all(q >= lower) and np.all(q <= upper)
-    truth = world.truth()
-    hand = world.data.site_xpos[world.robot.grasp_site_id]
-    np.testing.assert_allclose(hand, truth.mechanism.p_world_handle, atol=1e-5)
-    assert truth.collisions == ()
-    assert truth.grasp_held
-
-
-def test_unreachable_placement_is_refused_with_the_residual():
-    with pytest.raises(PlacementError, match="residual"):
-        World(drawer(), Placement(forward_m=-0.3, lateral_m=0.3))
 
 
 @pytest.mark.parametrize("preset", sorted(PRESETS))
@@ -113,15 +92,6 @@ def test_sensor_noise_is_seeded_and_measurement_is_quantised():
     assert not np.array_equal(World(drawer(), seed=8).measure().wrench_sensor, ma.wrench_sensor)
 
 
-def test_grasp_releases_past_its_force_and_reports_it():
-    world = World(drawer(), grasp=GraspParams(release_force_n=10.0), noise=NO_NOISE)
-    world.handle_push_n = np.array([-30.0, 0.0, 0.0])
-    for _ in range(200):
-        world.step(world.gravity_torque(world.measure().q), np.zeros(3))
-    assert not world.truth().grasp_held
-    np.testing.assert_array_equal(world.truth().wrench_world, np.zeros(6))
-
-
 def test_collisions_are_reported():
     world = World(drawer(), noise=NO_NOISE)
     world.release_grasp()
@@ -147,9 +117,5 @@ def test_self_clearance_is_the_arm_to_body_distance_and_negative_in_contact():
 
 
 def test_bad_parameters_fail_with_the_parameter_name():
-    with pytest.raises(ValueError, match="forward_m"):
-        Placement(forward_m=1.0)
-    with pytest.raises(ValueError, match="stiffness_n_m"):
-        GraspParams(stiffness_n_m=0.0)
     with pytest.raises(ValueError, match="control_dt_s"):
         World(drawer(), control_dt_s=0.0015)
