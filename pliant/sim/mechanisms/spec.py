@@ -82,6 +82,16 @@ def _latch(value: object) -> Latch:
     return value
 
 
+def _check_handle_and_carcass(mech: Prismatic | Revolute) -> None:
+    """The handle bar and carcass fields both kinds of mechanism have, checked in place."""
+    _set(mech, "handle_length_m", positive("handle_length_m", mech.handle_length_m))
+    _set(mech, "handle_thickness_m", positive("handle_thickness_m", mech.handle_thickness_m))
+    _set(mech, "handle_standoff_m", positive("handle_standoff_m", mech.handle_standoff_m))
+    _set(mech, "carcass_size_m", _optional_size("carcass_size_m", mech.carcass_size_m))
+    _set(mech, "carcass_center_m", _optional_point("carcass_center_m", mech.carcass_center_m))
+    _set(mech, "plinth", flag("plinth", mech.plinth))
+
+
 @dataclass(frozen=True)
 class Latch:
     """A catch or magnet that holds a mechanism near closed until a break-away force.
@@ -151,12 +161,7 @@ class Prismatic:
         if np.any(box <= 2.0 * PANEL_M):
             raise ParameterError(f"box_size_m must be > {2.0 * PANEL_M} m in every entry")
         _set(self, "box_size_m", box)
-        _set(self, "handle_length_m", positive("handle_length_m", self.handle_length_m))
-        _set(self, "handle_thickness_m", positive("handle_thickness_m", self.handle_thickness_m))
-        _set(self, "handle_standoff_m", positive("handle_standoff_m", self.handle_standoff_m))
-        _set(self, "carcass_size_m", _optional_size("carcass_size_m", self.carcass_size_m))
-        _set(self, "carcass_center_m", _optional_point("carcass_center_m", self.carcass_center_m))
-        _set(self, "plinth", flag("plinth", self.plinth))
+        _check_handle_and_carcass(self)
         if latch.zone >= self.travel_m:
             raise ParameterError(f"latch.zone must be < travel_m = {self.travel_m}")
         if 0.0 < latch.breakaway_force_n < self.friction_n:
@@ -234,12 +239,7 @@ class Revolute:
             "leaf_axial_offset_m",
             real("leaf_axial_offset_m", self.leaf_axial_offset_m, -leaf[2] / 2.0, leaf[2] / 2.0),
         )
-        _set(self, "handle_length_m", positive("handle_length_m", self.handle_length_m))
-        _set(self, "handle_thickness_m", positive("handle_thickness_m", self.handle_thickness_m))
-        _set(self, "handle_standoff_m", positive("handle_standoff_m", self.handle_standoff_m))
-        _set(self, "carcass_size_m", _optional_size("carcass_size_m", self.carcass_size_m))
-        _set(self, "carcass_center_m", _optional_point("carcass_center_m", self.carcass_center_m))
-        _set(self, "plinth", flag("plinth", self.plinth))
+        _check_handle_and_carcass(self)
         if self.handle_radius_m > leaf[1]:
             raise ParameterError(
                 f"handle_radius_m = {self.handle_radius_m} must be <= the leaf width "
