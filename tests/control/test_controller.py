@@ -1,0 +1,577 @@
+"""Tests of the whole tick (Fig. 2) on the numpy mobile manipulator of ``serial_chain.py``.
+
+No MuJoCo here: the kinematics is :class:`SerialChain`, the F/T reading is synthesised from a
+contact wrench, the tool's weight and a sensor bias, and the closed loop is a kinematic toy
+(the joints follow the commanded q̇ exactly) against a virtual drawer rail.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from pliant.control.admittance import TranslationalAdmittanceParams
+from pliant.control.controller import ControllerParams, ControlOutput, WholeBodyController
+from pliant.control.estimator import DirectionEstimatorParams
+from pliant.control.ik import WholeBodyIKParams
+from pliant.control.joint_pd import JointPD, JointPDParams
+from pliant.control.operator import MechanismOperator, OperatorParams
+from pliant.control.rotation import RotationalFollowerParams
+from pliant.control.supervisor import Status, SupervisorParams
+from pliant.control.wrench import WrenchConditioningParams
+from pliant.errors import ParameterError
+from tests.control.serial_chain import ARM_COMFORT, ARM_LOWER, ARM_UPPER, SerialChain, rotation
+
+ROBOT = SerialChain()
+N, N_BASE, N_ARM = 10, 3, 7
+DT = 1e-3  # [s]
+V_D = 0.03  # [m/s]
+# d0 45° off a horizontal pull towards the base (the setting of tests/control/test_operator.py).
+Q0 = np.concatenate([[0.3, -0.2, 0.4], ARM_COMFORT])  # (10,) far from every limit
+PULL = -np.array([math.cos(Q0[2]), math.sin(Q0[2]), 0.0])  # (3,) towards the base, horizontal
+D0 = (PULL - np.array([0.0, 0.0, 1.0])) / math.sqrt(2.0)  # (3,) 45° off, downward
+
+# The parameter set of pliant/experiments/params.py and methods.py ("gated"), with the
+# simulated arm's motor limits and a tool like the simulated gripper's (values typed here: the
+# real ones are read from the MuJoCo model, which this file does not import).
+ARM_P_GAIN = (1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0)  # [N·m/rad]
+ARM_D_GAIN = (30.0, 30.0, 15.0, 15.0, 1.0, 1.0, 1.0)  # [N·m·s/rad]
+ARM_TORQUE_MAX = np.array([80.0, 80.0, 60.0, 50.0, 15.0, 15.0, 15.0])  # [N·m]
+QDOT_MAX = np.r_[0.5, 0.5, 1.0, [1.5] * N_ARM]  # (10,) [m/s, m/s, rad/s, rad/s...]
+TOOL = WrenchConditioningParams(
+    tool_mass_kg=1.2,
+    tool_com_sensor_m=(0.0, 0.01, 0.04),
+    p_sensor_grasp_m=(0.0, 0.0, 0.12),
+    force_deadband_n=0.5,
+    torque_deadband_nm=0.05,
+)
+EXACT_TOOL = dataclasses.replace(TOOL, force_deadband_n=0.0, torque_deadband_nm=0.0)
+BIAS = np.array([3.0, -1.5, 2.0, 0.2, -0.1, 0.05])  # (6,) sensor bias [N, N·m]
+
+
+def make_params(
+    d0: np.ndarray = D0,
+    conditioning: WrenchConditioningParams = TOOL,
+    supervisor: SupervisorParams | None = None,
+    R_hand_sensor: np.ndarray | None = None,
+) -> ControllerParams:
+    operator = OperatorParams(
+        v_d_m_s=V_D,
+        estimator=DirectionEstimatorParams(
+            0.5, d0, min_speed_m_s=0.4 * V_D, min_displacement_m=0.01
+        ),
+        translation=TranslationalAdmittanceParams(
+            mass_kg=5.0, damping_n_s_m=150.0, stiffness_n_m=300.0, project=True
+        ),
+        rotation=RotationalFollowerParams(inertia_kg_m2=0.05, damping_nm_s_rad=2.0),
+        conditioning=conditioning,
+    )
+    ik = WholeBodyIKParams(
+        q_lower=ROBOT.q_lower(),
+        q_upper=ROBOT.q_upper(),
+        qdot_max=QDOT_MAX,
+        q_comfort_arm=ARM_COMFORT,
+        base_speed_max_m_s=0.5,
+        base_yaw_rate_max_rad_s=1.0,
+        joint_weights=np.r_[[3.0] * N_BASE, [1.0] * N_ARM],
+    )
+    joint_pd = JointPDParams(
+        p_gain=ARM_P_GAIN, d_gain=ARM_D_GAIN, torque_max=ARM_TORQUE_MAX, velocity_cutoff_hz=20.0
+    )
+    return ControllerParams(
+        operator=operator,
+        ik=ik,
+        joint_pd=joint_pd,
+        supervisor=supervisor if supervisor is not None else SupervisorParams(),
+        **({} if R_hand_sensor is None else {"R_hand_sensor": R_hand_sensor}),
+    )
+
+
+PARAMS = make_params()
+
+
+def reading(
+    R_world_sensor: np.ndarray,
+    f_world: np.ndarray | tuple = (0.0, 0.0, 0.0),
+    m_world: np.ndarray | tuple = (0.0, 0.0, 0.0),
+    tool: WrenchConditioningParams = TOOL,
+    bias: np.ndarray = BIAS,
+) -> np.ndarray:
+    """The raw F/T reading (6,) of a contact wrench (f, m) on the hand (world, moment about the
+    grasp point): tool side on the sensor, sensor frame, moment about the sensor origin."""
+    R = R_world_sensor
+    f_world, m_world = np.asarray(f_world, float), np.asarray(m_world, float)
+    weight = tool.tool_mass_kg * tool.gravity_world_m_s2  # (3,) world [N]
+    f_s = R.T @ (f_world + weight)
+    m_s = (
+        R.T @ m_world
+        + np.cross(tool.p_sensor_grasp_m, R.T @ f_world)
+        + np.cross(tool.tool_com_sensor_m, R.T @ weight)
+    )
+    return np.concatenate((f_s, m_s)) + bias
+
+
+def started(params: ControllerParams = PARAMS, q: np.ndarray = Q0) -> WholeBodyController:
+    """A controller reset at rest at ``q``, tared with the no-contact reading there."""
+    ctrl = WholeBodyController(params, ROBOT)
+    R_world_sensor = ROBOT.evaluate(q).R_world_hand @ params.R_hand_sensor
+    ctrl.reset(q, reading(R_world_sensor, tool=params.operator.conditioning))
+    return ctrl
+
+
+def still_step(ctrl, f_world=(0.0, 0.0, 0.0), m_world=(0.0, 0.0, 0.0), q=Q0, **kwargs):
+    """One tick with the robot at rest at ``q`` and the given contact wrench."""
+    R = ROBOT.evaluate(q).R_world_hand
+    raw = reading(R, f_world, m_world, tool=ctrl.params.operator.conditioning)
+    return ctrl.step(DT, q, np.zeros(N), raw, np.zeros(N_ARM), **kwargs)
+
+
+def angle_deg(u: np.ndarray, v: np.ndarray) -> float:
+    cos = float(u @ v) / float(np.linalg.norm(u) * np.linalg.norm(v))
+    return math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+
+
+# --- construction ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["operator", "ik", "joint_pd", "supervisor"])
+@pytest.mark.parametrize("wrong", ["other block", None, 1.0])
+def test_params_reject_a_block_of_the_wrong_type(name, wrong):
+    # "other block": valid parameters of another block in this slot, the likely mistake.
+    if wrong == "other block":
+        wrong = PARAMS.supervisor if name == "joint_pd" else PARAMS.joint_pd
+    with pytest.raises(ParameterError, match=f"^{name} must be a "):
+        dataclasses.replace(PARAMS, **{name: wrong})
+
+
+def test_params_reject_a_joint_pd_of_another_size():
+    six = JointPDParams(p_gain=ARM_P_GAIN[:6], d_gain=ARM_D_GAIN[:6], torque_max=50.0)
+    with pytest.raises(ParameterError, match=r"joint_pd must have 7 joints.*got 6"):
+        dataclasses.replace(PARAMS, joint_pd=six)
+    # A joint PD over all 10 joints (base included) is the other likely mistake.
+    ten = JointPDParams(p_gain=[100.0] * N, d_gain=1.0, torque_max=50.0)
+    with pytest.raises(ParameterError, match=r"joint_pd must have 7 joints.*got 10"):
+        dataclasses.replace(PARAMS, joint_pd=ten)
+
+
+@pytest.mark.parametrize(
+    "R",
+    [
+        np.diag([1.0, 1.0, -1.0]),  # a reflection: orthonormal, det −1
+        2.0 * np.eye(3),  # not orthonormal
+        np.eye(3)[:2],  # wrong shape
+        np.full((3, 3), np.nan),
+    ],
+    ids=["reflection", "scaled", "shape", "nan"],
+)
+def test_params_reject_a_sensor_mounting_that_is_not_a_rotation(R):
+    with pytest.raises(ParameterError, match="R_hand_sensor"):
+        dataclasses.replace(PARAMS, R_hand_sensor=R)
+
+
+def test_params_store_the_sensor_mounting_as_a_read_only_copy():
+    R = rotation(np.array([1.0, 0.0, 0.0]), 0.5)
+    params = make_params(R_hand_sensor=R)
+    R[0, 0] = 7.0
+    assert params.R_hand_sensor[0, 0] == pytest.approx(1.0), "the params must own a copy"
+    assert params.R_hand_sensor.dtype == np.float64
+    assert not params.R_hand_sensor.flags.writeable
+    np.testing.assert_array_equal(PARAMS.R_hand_sensor, np.eye(3))  # the default: aligned
+
+
+def test_controller_rejects_kinematics_of_another_size():
+    with pytest.raises(ParameterError, match=r"kinematics has 7 joints, params\.ik 10"):
+        WholeBodyController(PARAMS, SerialChain(n_base=0))
+
+
+# --- reset and tare -------------------------------------------------------------------------
+
+
+def test_reset_tares_the_sensor_and_the_first_tick_follows_the_attractor():
+    ctrl = started(make_params(conditioning=EXACT_TOOL))  # no deadband: the tare shows exactly
+    out = still_step(ctrl)
+    assert isinstance(out, ControlOutput)
+    assert out.supervisor.status is Status.RUNNING, out.supervisor.reason
+    np.testing.assert_allclose(
+        out.operator.wrench, np.zeros(6), atol=1e-9, err_msg="a tared reading must read zero"
+    )
+    np.testing.assert_allclose(
+        out.operator.twist,
+        np.concatenate((V_D * D0, np.zeros(3))),
+        atol=1e-12,
+        err_msg="without contact the twist is the attractor's v_d d0",
+    )
+    np.testing.assert_allclose(out.operator.direction, D0, rtol=0.0, atol=1e-15)
+    assert not out.operator.direction_trusted
+
+
+def test_the_tare_holds_at_another_pose():
+    """The tare stores bias, not the tool's weight: after the arm and base move, the same
+    contact-free bias still reads zero (the weight is re-predicted at the new orientation)."""
+    ctrl = started(make_params(conditioning=EXACT_TOOL))
+    q = Q0 + np.r_[0.5, -0.3, 1.2, 0.4, -0.3, 0.8, 0.5, 1.0, -0.6, 0.9]
+    R0, R = ROBOT.evaluate(Q0).R_world_hand, ROBOT.evaluate(q).R_world_hand
+    assert angle_deg(R0[:, 2], R[:, 2]) > 30.0, "the test needs the sensor to tilt"
+    out = still_step(ctrl, q=q)
+    np.testing.assert_allclose(out.operator.wrench, np.zeros(6), atol=1e-9)
+
+
+def test_without_the_tare_the_bias_reads_as_a_contact():
+    # Contrast for the two tests above: reset with a zero reading keeps the bias in the output.
+    ctrl = WholeBodyController(make_params(conditioning=EXACT_TOOL), ROBOT)
+    ctrl.reset(Q0, np.zeros(6))
+    out = still_step(ctrl)
+    assert np.linalg.norm(out.operator.wrench[:3]) > 3.0
+
+
+def test_a_rotated_sensor_mounting_gives_the_same_wrench_on_the_hand():
+    R_hand_sensor = rotation(np.array([1.0, 0.0, 0.0]), math.pi / 2) @ rotation(
+        np.array([0.0, 0.0, 1.0]), 0.3
+    )
+    aligned = started(make_params(conditioning=EXACT_TOOL))
+    rotated = started(make_params(conditioning=EXACT_TOOL, R_hand_sensor=R_hand_sensor))
+    f, m = np.array([4.0, -6.0, 3.0]), np.array([0.3, 0.2, -0.4])
+    R_world_hand = ROBOT.evaluate(Q0).R_world_hand
+    out_aligned = aligned.step(
+        DT, Q0, np.zeros(N), reading(R_world_hand, f, m, EXACT_TOOL), np.zeros(N_ARM)
+    )
+    raw_rotated = reading(R_world_hand @ R_hand_sensor, f, m, EXACT_TOOL)
+    out_rotated = rotated.step(DT, Q0, np.zeros(N), raw_rotated, np.zeros(N_ARM))
+    expected = np.concatenate((f, m))
+    np.testing.assert_allclose(out_aligned.operator.wrench, expected, atol=1e-9)
+    np.testing.assert_allclose(
+        out_rotated.operator.wrench,
+        expected,
+        atol=1e-9,
+        err_msg="the reading of a rotated sensor must be rotated by R_world_hand R_hand_sensor",
+    )
+
+
+# --- one tick: data flow, IK consistency, torques --------------------------------------------
+
+
+def test_a_tick_is_the_documented_composition_of_the_blocks():
+    """The operator sees (raw F/T, R_world_hand, J[:3] q̇, p_world_hand); the joint PD tracks the
+    IK's arm q̇ with the measured arm q, q̇ and the caller's feed-forward."""
+    ctrl = started()
+    operator, pd = MechanismOperator(PARAMS.operator), JointPD(PARAMS.joint_pd)
+    R0 = ROBOT.evaluate(Q0).R_world_hand
+    operator.conditioner.tare(reading(R0), R0)
+    pd.reset(Q0[N_BASE:])
+    rng = np.random.default_rng(3)
+    q = Q0.copy()
+    for _ in range(50):
+        q = q + rng.uniform(-2e-3, 2e-3, N)
+        qdot = rng.uniform(-0.1, 0.1, N)
+        hand = ROBOT.evaluate(q)
+        raw = reading(hand.R_world_hand, (6.0, -4.0, 2.0), (0.3, -0.1, 0.2))
+        tau_ff = rng.uniform(-20.0, 20.0, N_ARM)
+        out = ctrl.step(DT, q, qdot, raw, tau_ff)
+        op = operator.step(DT, raw, hand.R_world_hand, hand.J_world[:3] @ qdot, hand.p_world_hand)
+        tau = pd.step(DT, out.qdot_d[N_BASE:], q[N_BASE:], qdot[N_BASE:], tau_ff)
+        assert out.supervisor.status is Status.RUNNING, out.supervisor.reason
+        np.testing.assert_allclose(out.operator.twist, op.twist, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(out.operator.wrench, op.wrench, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(out.operator.v_filtered, op.v_filtered, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(out.tau_arm, tau, rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(ctrl.joint_pd.q_d, pd.q_d, rtol=0.0, atol=1e-12)
+
+
+def test_the_position_limits_apply_to_the_integrated_reference():
+    """The arm lags its reference (measured wrist pitch q6 = 0.6 rad, reference at 1.4 − 1e-4
+    rad, the upper limit 1.4): a moment that turns the wrist up saturates q6 on the reference,
+    so the reference never crosses the limit (checked against the measured q, it would)."""
+    q_start = Q0.copy()
+    q_start[N_BASE + 5] = ARM_UPPER[5] - 1e-4
+    ctrl = started(q=q_start)
+    hand = ROBOT.evaluate(Q0)
+    m = 5.0 * hand.J_world[3:, N_BASE + 5]  # (3,) about the wrist-pitch axis [N·m]
+    for _ in range(200):
+        out = ctrl.step(DT, Q0, np.zeros(N), reading(hand.R_world_hand, m_world=m), np.zeros(7))
+        assert out.supervisor.status is Status.RUNNING, out.supervisor.reason
+        q_d = ctrl.joint_pd.q_d
+        assert np.all(q_d <= ARM_UPPER + 1e-12) and np.all(q_d >= ARM_LOWER - 1e-12), (
+            f"the arm reference left its limits: {q_d}"
+        )
+    assert out.ik.saturated[N_BASE + 5], "q6 must be held at its bound"
+    assert q_d[5] == pytest.approx(ARM_UPPER[5], abs=1e-9)
+
+
+def test_joint_velocities_realise_the_operators_twist():
+    ctrl = started()
+    q, qdot = Q0.copy(), np.zeros(N)
+    for k in range(200):  # a contact force and moment: the twist turns and moves the hand
+        hand = ROBOT.evaluate(q)
+        raw = reading(hand.R_world_hand, (8.0, -5.0, 3.0), (0.4, -0.3, 0.2))
+        out = ctrl.step(DT, q, qdot, raw, np.zeros(N_ARM))
+        twist, J = out.operator.twist, hand.J_world
+        if k >= 20:
+            assert min(np.linalg.norm(twist[:3]), np.linalg.norm(twist[3:])) > 0.01, (
+                f"the test needs a twist with linear and angular parts, got {twist}"
+            )
+        assert out.ik.scale == 1.0 and not out.ik.saturated.any(), "far from every limit"
+        np.testing.assert_allclose(J @ out.qdot_d - twist, out.ik.twist_error, atol=1e-15)
+        assert np.linalg.norm(out.ik.twist_error) < 1e-6, (
+            f"J q̇_d misses the twist by {out.ik.twist_error} (more than the IK's damping)"
+        )
+        np.testing.assert_array_equal(out.qdot_base, out.qdot_d[:N_BASE])
+        assert out.tau_arm.shape == (N_ARM,)
+        qdot = out.qdot_d
+        q = q + DT * qdot
+
+
+def test_torques_are_clipped_to_the_joint_pd_limits():
+    ctrl = started()
+    tau_ff = np.array([500.0, -500.0, 500.0, -500.0, 500.0, -500.0, 1.0])
+    out = ctrl.step(DT, Q0, np.zeros(N), reading(ROBOT.evaluate(Q0).R_world_hand), tau_ff)
+    assert out.supervisor.status is Status.RUNNING
+    signs = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+    np.testing.assert_array_equal(out.tau_arm[:6], signs * ARM_TORQUE_MAX[:6])
+    # The unclipped joint: the PD's own term (the first tick's q_d − q = q̇_d dt) plus 1 N·m.
+    assert abs(out.tau_arm[6] - 1.0) < 1.0, out.tau_arm
+
+
+@given(
+    base=arrays(np.float64, 3, elements=st.floats(-3.0, 3.0)),
+    arm_offset=arrays(np.float64, N_ARM, elements=st.floats(-0.5, 0.5)),
+    qdot=arrays(np.float64, N, elements=st.floats(-1.0, 1.0)),
+    raw=arrays(np.float64, 6, elements=st.floats(-150.0, 150.0)),
+    tau_ff=arrays(np.float64, N_ARM, elements=st.floats(-200.0, 200.0)),
+    dt=st.floats(1e-4, 5e-3),
+)
+def test_any_finite_inputs_give_finite_commands_within_the_limits(
+    base, arm_offset, qdot, raw, tau_ff, dt
+):
+    q = np.concatenate([base, np.clip(ARM_COMFORT + arm_offset, ARM_LOWER, ARM_UPPER)])
+    ctrl = WholeBodyController(PARAMS, ROBOT)
+    ctrl.reset(q, np.zeros(6))
+    inputs = [a.copy() for a in (q, qdot, raw, tau_ff)]
+    for _ in range(3):
+        out = ctrl.step(dt, q, qdot, raw, tau_ff)
+        status = out.supervisor.status
+        assert status is Status.RUNNING or status.holds_compliant, out.supervisor.reason
+        for name in ("tau_arm", "qdot_base", "qdot_d"):
+            assert np.all(np.isfinite(getattr(out, name))), f"{name} = {getattr(out, name)}"
+        assert out.tau_arm.shape == (N_ARM,) and out.qdot_d.shape == (N,)
+        assert np.all(np.abs(out.tau_arm) <= ARM_TORQUE_MAX), out.tau_arm
+        assert np.all(np.abs(out.qdot_d) <= QDOT_MAX * (1.0 + 1e-12)), out.qdot_d
+        assert math.hypot(*out.qdot_base[:2]) <= 0.5 * (1.0 + 1e-12)
+        np.testing.assert_array_equal(out.qdot_base, out.qdot_d[:N_BASE])
+    for before, after in zip(inputs, (q, qdot, raw, tau_ff), strict=True):
+        np.testing.assert_array_equal(after, before, err_msg="step must not modify its inputs")
+
+
+def test_a_fixed_base_arm_has_no_base_command():
+    arm = SerialChain(n_base=0)
+    ik = WholeBodyIKParams(arm.q_lower(), arm.q_upper(), 1.5, ARM_COMFORT, n_base=0)
+    params = dataclasses.replace(PARAMS, ik=ik)
+    ctrl = WholeBodyController(params, arm)
+    q = ARM_COMFORT.copy()
+    ctrl.reset(q, reading(arm.evaluate(q).R_world_hand))
+    hand = arm.evaluate(q)
+    out = ctrl.step(DT, q, np.zeros(N_ARM), reading(hand.R_world_hand), np.zeros(N_ARM))
+    assert out.supervisor.status is Status.RUNNING
+    assert out.qdot_base.shape == (0,) and out.qdot_d.shape == (N_ARM,)
+    np.testing.assert_allclose(hand.J_world @ out.qdot_d, out.operator.twist, atol=1e-6)
+
+
+# --- invalid and stale inputs: zero velocity, no operator ------------------------------------
+
+
+def _bad_inputs(which: str, index: int, value: float):
+    q, qdot = Q0.copy(), np.zeros(N)
+    raw, tau_ff = reading(ROBOT.evaluate(Q0).R_world_hand), np.full(N_ARM, 2.0)
+    signal = {"q": q, "qdot": qdot, "wrench": raw, "tau_ff": tau_ff}[which]
+    signal[index % signal.shape[0]] = value
+    return q, qdot, raw, tau_ff
+
+
+def assert_safe_stop(out: ControlOutput, status: Status) -> None:
+    assert out.supervisor.status is status, out.supervisor
+    assert out.supervisor.reason, "a stop must say why"
+    assert not status.holds_compliant
+    np.testing.assert_array_equal(out.qdot_base, np.zeros(N_BASE))
+    np.testing.assert_array_equal(out.qdot_d, np.zeros(N))
+    assert out.tau_arm.shape == (N_ARM,)
+    assert np.all(np.isfinite(out.tau_arm)), f"tau_arm = {out.tau_arm}"
+    assert out.operator is None and out.ik is None
+
+
+@given(
+    which=st.sampled_from(["q", "qdot", "wrench", "tau_ff"]),
+    index=st.integers(0, N - 1),
+    value=st.sampled_from([math.nan, math.inf, -math.inf]),
+)
+def test_non_finite_inputs_stop_with_zero_velocity(which, index, value):
+    ctrl = started()
+    out = ctrl.step(DT, *_bad_inputs(which, index, value))
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "non-finite" in out.supervisor.reason
+
+
+@pytest.mark.parametrize("dt", [0.0, -1e-3])
+def test_a_non_positive_dt_stops_with_zero_velocity(dt):
+    ctrl = started()
+    q, qdot, raw, tau_ff = _bad_inputs("q", 0, Q0[0])  # all valid
+    out = ctrl.step(dt, q, qdot, raw, tau_ff)
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "dt" in out.supervisor.reason
+
+
+def test_stale_inputs_stop_and_the_arm_holds_its_reference():
+    max_age = PARAMS.supervisor.max_input_age_s
+    ctrl = started()
+    assert still_step(ctrl, input_age_s=max_age).supervisor.status is Status.RUNNING
+    ctrl = started()
+    # The arm measured 0.01 rad off its reference on every joint: the hold pulls it back.
+    q = Q0 + np.r_[np.zeros(N_BASE), np.full(N_ARM, 0.01)]
+    raw, tau_ff = reading(ROBOT.evaluate(q).R_world_hand), np.full(N_ARM, 2.0)
+    out = ctrl.step(DT, q, np.zeros(N), raw, tau_ff, input_age_s=1.5 * max_age)
+    assert_safe_stop(out, Status.STALE_INPUT)
+    expected = np.clip(-0.01 * np.array(ARM_P_GAIN) + 2.0, -ARM_TORQUE_MAX, ARM_TORQUE_MAX)
+    np.testing.assert_allclose(out.tau_arm, expected, rtol=1e-12)
+    np.testing.assert_allclose(ctrl.joint_pd.q_d, Q0[N_BASE:], rtol=0.0, atol=0.0)
+
+
+@pytest.mark.parametrize("stop", ["nan", "dt", "stale"])
+def test_a_stop_latches_until_reset(stop):
+    ctrl = started()
+    bad = {"nan": {"q": np.r_[Q0[:5], np.nan, Q0[6:]]}, "dt": {"dt": 0.0}, "stale": {"age": 1.0}}
+    args = {"dt": DT, "q": Q0, "age": 0.0} | bad[stop]
+    raw = reading(ROBOT.evaluate(Q0).R_world_hand)
+    first = ctrl.step(args["dt"], args["q"], np.zeros(N), raw, np.zeros(N_ARM), args["age"])
+    assert not first.supervisor.status.holds_compliant
+    for _ in range(5):  # valid inputs again: still stopped
+        out = still_step(ctrl)
+        assert_safe_stop(out, first.supervisor.status)
+        assert out.supervisor.reason == first.supervisor.reason
+    R0 = ROBOT.evaluate(Q0).R_world_hand
+    ctrl.reset(Q0, reading(R0))
+    out = still_step(ctrl)
+    assert out.supervisor.status is Status.RUNNING
+    np.testing.assert_allclose(out.operator.twist[:3], V_D * D0, atol=1e-12)
+    assert np.linalg.norm(out.qdot_d) > 0.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "defect: WholeBodyController._safe_stop returns the raw feed-forward as tau_arm when q, "
+        "q̇ or tau_ff is non-finite or dt <= 0, without the ±joint_pd.torque_max clip that every "
+        "other tick applies (500 N·m feed-forward gives 500 N·m on an 80 N·m joint)"
+    ),
+)
+@pytest.mark.parametrize("fault", ["nan_q", "dt"])
+def test_a_safe_stop_respects_the_torque_limits(fault):
+    ctrl = started()
+    q = Q0.copy()
+    dt = DT
+    if fault == "nan_q":
+        q[N_BASE + 1] = np.nan
+    else:
+        dt = 0.0
+    tau_ff = np.full(N_ARM, 500.0)
+    out = ctrl.step(dt, q, np.zeros(N), reading(ROBOT.evaluate(Q0).R_world_hand), tau_ff)
+    assert out.supervisor.status is Status.INVALID_INPUT
+    assert np.all(np.abs(out.tau_arm) <= ARM_TORQUE_MAX), f"tau_arm = {out.tau_arm}"
+
+
+# --- compliant stops: attractor halted, admittance still yielding ----------------------------
+
+
+def test_force_limit_halts_the_attractor_and_the_hand_yields_to_the_force():
+    ctrl = started()
+    limit = PARAMS.supervisor.force_limit_n
+    side = np.cross(D0, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)  # (3,) horizontal, across d0
+    f = (limit + 20.0) * side
+    out = still_step(ctrl, f)
+    assert out.supervisor.status is Status.FORCE_LIMIT
+    assert out.supervisor.status.holds_compliant
+    assert f"{limit:.1f} N" in out.supervisor.reason
+    assert ctrl.operator.halted, "a force-limit stop must halt the attractor"
+    for _ in range(100):
+        out = still_step(ctrl, f)
+        assert out.supervisor.status is Status.FORCE_LIMIT
+        assert out.operator is not None and out.ik is not None
+    v = out.operator.twist[:3]
+    # Halted: nothing along d0 (a running attractor would add v_d = 30 mm/s there); the
+    # admittance yields along the force.
+    assert abs(v @ D0) < 1e-9, f"twist along d0 {v @ D0} m/s: the attractor still runs"
+    assert v @ side > 0.1, f"the hand must yield to the force, twist {v}"
+    assert angle_deg(v, f) < 1e-6
+    assert np.linalg.norm(out.qdot_d) > 0.0, "a compliant stop still moves the joints"
+    # The stop latches: no force, still stopped, still halted; reset starts again.
+    out = still_step(ctrl)
+    assert out.supervisor.status is Status.FORCE_LIMIT and ctrl.operator.halted
+    ctrl.reset(Q0, reading(ROBOT.evaluate(Q0).R_world_hand))
+    out = still_step(ctrl)
+    assert out.supervisor.status is Status.RUNNING and not ctrl.operator.halted
+    np.testing.assert_allclose(out.operator.twist[:3], V_D * D0, atol=1e-12)
+
+
+def test_torque_limit_holds_compliant_and_the_hand_turns_with_the_moment():
+    ctrl = started()
+    m = np.array([0.0, 0.0, PARAMS.supervisor.torque_limit_nm + 2.0])
+    assert still_step(ctrl, m_world=m).supervisor.status is Status.TORQUE_LIMIT
+    assert ctrl.operator.halted
+    for _ in range(50):
+        out = still_step(ctrl, m_world=m)
+    omega = out.operator.twist[3:]
+    assert omega[2] > 0.5 and np.allclose(omega[:2], 0.0, atol=1e-12), f"ω = {omega}"
+    assert abs(out.operator.twist[:3] @ D0) < 1e-9
+
+
+def test_goal_reached_halts_and_the_free_hand_comes_to_rest():
+    ctrl = started(make_params(supervisor=SupervisorParams(path_length_goal_m=0.01)))
+    q, qdot = Q0.copy(), np.zeros(N)
+    statuses = []
+    for _ in range(1500):
+        hand = ROBOT.evaluate(q)
+        out = ctrl.step(DT, q, qdot, reading(hand.R_world_hand), np.zeros(N_ARM))
+        statuses.append(out.supervisor.status)
+        qdot = out.qdot_d
+        q = q + DT * qdot
+    assert Status.GOAL_REACHED in statuses, "a free hand at 30 mm/s covers 10 mm in 1.5 s"
+    first = statuses.index(Status.GOAL_REACHED)
+    assert set(statuses[first:]) == {Status.GOAL_REACHED}, "the goal stop must latch"
+    assert out.supervisor.path_length_m == pytest.approx(0.01, abs=1e-4)
+    assert np.linalg.norm(out.operator.twist) < 1e-9, "no force, no attractor: the hand rests"
+    assert np.linalg.norm(out.qdot_d[N_BASE:]) < 0.05
+
+
+# --- the closed loop on a kinematic toy ------------------------------------------------------
+
+
+def test_closed_loop_finds_a_drawer_rail_45_degrees_off_d0():
+    """The joints follow q̇_d exactly; a stiff spring holds the hand on a horizontal line through
+    its start (a frictionless drawer rail along PULL) and its force is what the sensor reads, with
+    the tool's weight and the bias. d0 is 45° off the rail, pointing down."""
+    k_rail = 2e4  # [N/m] grasp plus rail, across the rail
+    ctrl = started()
+    q, qdot = Q0.copy(), np.zeros(N)
+    p0 = ROBOT.evaluate(Q0).p_world_hand
+    seconds = 3.0
+    f_max = 0.0
+    for _ in range(round(seconds / DT)):
+        hand = ROBOT.evaluate(q)
+        e = hand.p_world_hand - p0
+        f = -k_rail * (e - (e @ PULL) * PULL)  # (3,) the rail on the hand, across it
+        f_max = max(f_max, float(np.linalg.norm(f)))
+        out = ctrl.step(DT, q, qdot, reading(hand.R_world_hand, f), np.zeros(N_ARM))
+        assert out.supervisor.status is Status.RUNNING, out.supervisor.reason
+        qdot = out.qdot_d
+        q = q + DT * qdot
+    e = ROBOT.evaluate(q).p_world_hand - p0
+    error = angle_deg(out.operator.direction, PULL)
+    assert out.operator.direction_trusted
+    assert error < 5.0, f"estimate {error:.2f}° off the rail after {seconds} s (d0: 45°)"
+    along = float(e @ PULL)
+    assert along > 0.6 * V_D * seconds, f"the hand moved only {along * 1e3:.1f} mm along the rail"
+    across = float(np.linalg.norm(e - along * PULL))
+    assert across < 1e-3, f"the hand left the rail by {across * 1e3:.2f} mm"
+    assert 1.0 < f_max < PARAMS.supervisor.force_limit_n, f"peak rail force {f_max:.1f} N"
