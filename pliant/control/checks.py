@@ -37,7 +37,7 @@ def real(name: str, value: float, low: float = -math.inf, high: float = math.inf
     """A finite real number in the closed interval [low, high]."""
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be a real number, got {value!r}") from None
     if not math.isfinite(x) or not low <= x <= high:
         raise ParameterError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
@@ -74,7 +74,7 @@ def vector(name: str, value: ArrayLike, size: int) -> np.ndarray:
     """A finite float vector of shape (size,); a scalar is broadcast."""
     try:
         array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be a vector of {size} real numbers") from None
     if array.ndim == 0:
         array = np.full(size, float(array))
@@ -120,7 +120,7 @@ def spd_matrix(
     """
     try:
         array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be a real {size}x{size} matrix") from None
     if array.ndim == 0:
         array = float(array) * np.eye(size)
@@ -152,7 +152,10 @@ def spd_matrix(
 
 def rotation_matrix(name: str, value: ArrayLike) -> np.ndarray:
     """A proper rotation matrix of shape (3, 3) (orthonormal, determinant +1)."""
-    array = np.asarray(value, dtype=float)
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(f"{name} must be a finite 3x3 rotation matrix") from None
     if array.shape != (3, 3) or not np.all(np.isfinite(array)):
         raise ParameterError(f"{name} must be a finite 3x3 rotation matrix")
     if not np.allclose(array @ array.T, np.eye(3), atol=1e-6) or np.linalg.det(array) < 0.0:

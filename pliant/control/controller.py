@@ -175,6 +175,7 @@ class WholeBodyController:
         joints_ok = np.isfinite(q).all() and np.isfinite(qdot).all() and np.isfinite(tau_ff).all()
         if joints_ok and dt > 0.0:
             tau = self.joint_pd.step(dt, zero[nb:], q[nb:], qdot[nb:], tau_ff)
-        else:  # nothing to hold against: only a finite feed-forward, else zero torque
-            tau = np.where(np.isfinite(tau_ff), tau_ff, 0.0)
+        else:  # nothing to hold against: only a finite feed-forward, within the limits
+            limit = self.params.joint_pd.torque_max
+            tau = np.clip(np.where(np.isfinite(tau_ff), tau_ff, 0.0), -limit, limit)
         return ControlOutput(tau, zero[:nb], zero, None, state, None)

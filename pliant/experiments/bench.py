@@ -32,7 +32,7 @@ from pliant.experiments import journal
 from pliant.experiments.methods import METHODS, method
 from pliant.experiments.runner import Job, Plan, run_trials
 from pliant.experiments.statistics import median_or_none, metric_values, number, outcome_counts
-from pliant.experiments.suites import FAMILIES, describe, family_of
+from pliant.experiments.suites import FAMILIES, family_of
 from pliant.experiments.trial import TrialSpec
 
 PLAN_FILE = "bench.json"
@@ -84,7 +84,7 @@ def bench_jobs(trials: Sequence[tuple[str, TrialSpec]], methods: Sequence[str]) 
         for chosen in methods:
             variant = dataclasses.replace(spec, method=chosen, project=None)
             tags = {"method": chosen, "trial": name, "family": family, "index": index}
-            jobs.append(Job(f"{chosen}/{name}", variant, describe(variant), tags))
+            jobs.append(Job(f"{chosen}/{name}", variant, variant.describe(), tags))
     return jobs
 
 

@@ -78,6 +78,8 @@ def json_ready(value: Any) -> Any:
     """``value`` with numpy scalars and arrays as Python values and non-finite floats as None."""
     if isinstance(value, Mapping):
         return {str(key): json_ready(item) for key, item in value.items()}
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return json_ready(value.item())
     if isinstance(value, list | tuple | np.ndarray):
         return [json_ready(item) for item in value]
     if isinstance(value, np.bool_):

@@ -39,7 +39,7 @@ import numpy as np
 from pliant.control import checks
 from pliant.errors import ParameterError
 from pliant.experiments.trial import TrialSpec
-from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute, describe_mechanism
+from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute
 from pliant.sim.stance import Placement, PlacementError
 from pliant.sim.world import World
 
@@ -327,11 +327,6 @@ def family_of(name: str) -> str:
 
 
 # ------------------------------------------------------------------------------ describing
-
-
-def describe(spec: TrialSpec) -> dict[str, Any]:
-    """``spec.describe()`` with the mechanism's every field instead of only its type."""
-    return {**spec.describe(), "mechanism": describe_mechanism(spec.mechanism)}
 
 
 def suite_description(name: str, trials: int | None = None) -> dict[str, Any]:

@@ -24,10 +24,11 @@ import numpy as np
 from pliant.control import checks
 from pliant.control.controller import WholeBodyController
 from pliant.control.supervisor import Status, SupervisorParams
+from pliant.errors import ParameterError
 from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
 from pliant.sim.kinematics import MujocoKinematics
-from pliant.sim.mechanisms import Mechanism, Prismatic
+from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
 from pliant.sim.robot import ARM_JOINTS, GRASP_SITE, JOINTS, robot_model
 from pliant.sim.stance import Placement
 from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, World
@@ -116,7 +117,10 @@ class TrialSpec:
         set_ = object.__setattr__
         set_(self, "v_d_m_s", checks.real("v_d_m_s", self.v_d_m_s, 0.001, 0.2))
         set_(self, "window_s", checks.real("window_s", self.window_s, 0.05, 5.0))
-        set_(self, "d0_error_rad", checks.real("d0_error_rad", self.d0_error_rad, 0.0, 1.5))
+        error = checks.real("d0_error_rad", self.d0_error_rad, 0.0, math.pi / 2)
+        if error == math.pi / 2:  # d0 would be across the path, in neither hemisphere
+            raise ParameterError(f"d0_error_rad must be in [0, π/2), got {self.d0_error_rad!r}")
+        set_(self, "d0_error_rad", error)
         set_(self, "d0_roll_rad", checks.real("d0_roll_rad", self.d0_roll_rad))
         chosen = method(self.method)
         if self.project is None:
@@ -137,9 +141,10 @@ class TrialSpec:
         set_(self, "encoder_gear_ratio", gear)
 
     def describe(self) -> dict[str, Any]:
-        """The spec as JSON-ready values (the mechanism by type and key dimensions)."""
+        """The spec as JSON-ready values, the mechanism with every field (what identifies the
+        trial in a journal: :func:`pliant.sim.mechanisms.describe_mechanism`)."""
         return {
-            "mechanism": type(self.mechanism).__name__.lower(),
+            "mechanism": describe_mechanism(self.mechanism),
             "placement": asdict(self.placement),
             "v_d_m_s": self.v_d_m_s,
             "window_s": self.window_s,
@@ -188,12 +193,20 @@ class TrialResult:
         }
 
     def save_series(self, path: str | os.PathLike[str]) -> Path:
-        """Write the time series as a compressed npz, atomically."""
+        """Write the time series as a compressed npz, atomically.
+
+        Through a temporary file of this process in the same folder, renamed into place; the
+        temporary file is removed if the write fails.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(path.name + ".partial.npz")
-        np.savez_compressed(partial, **self.series)
-        partial.replace(path)
+        partial = path.with_name(f".{path.name}.{os.getpid()}.partial.npz")
+        try:
+            np.savez_compressed(partial, **self.series)
+            partial.replace(path)
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
         return path
 
 

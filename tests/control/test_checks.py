@@ -115,14 +115,6 @@ def test_real_accepts_exactly_the_closed_interval(x, below, width):
             checks.real(NAME, x, low, high)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "defect: real (and so positive, non_negative), vector and spd_matrix let the "
-        "OverflowError of float() through for an int beyond the float range (10**400) instead "
-        "of raising a ParameterError that names the parameter"
-    ),
-)
 @pytest.mark.parametrize(
     "check",
     [
@@ -411,15 +403,6 @@ def test_rotation_matrix_rejects_what_is_not_a_proper_rotation(value, message):
         checks.rotation_matrix(NAME, value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "defect: rotation_matrix converts with np.asarray outside a try, so a non-numeric or "
-        "ragged value raises numpy's bare ValueError ('could not convert string to float', "
-        "'inhomogeneous shape') instead of a ParameterError that names the parameter, unlike "
-        "vector and spd_matrix"
-    ),
-)
 @pytest.mark.parametrize("value", ["abc", [[1, 0, 0], [0, 1], [0, 0, 1]]], ids=["str", "ragged"])
 def test_rotation_matrix_names_the_parameter_for_a_non_numeric_value(value):
     with raises_naming():

@@ -457,14 +457,6 @@ def test_a_stop_latches_until_reset(stop):
     assert np.linalg.norm(out.qdot_d) > 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "defect: WholeBodyController._safe_stop returns the raw feed-forward as tau_arm when q, "
-        "q̇ or tau_ff is non-finite or dt <= 0, without the ±joint_pd.torque_max clip that every "
-        "other tick applies (500 N·m feed-forward gives 500 N·m on an 80 N·m joint)"
-    ),
-)
 @pytest.mark.parametrize("fault", ["nan_q", "dt"])
 def test_a_safe_stop_respects_the_torque_limits(fault):
     ctrl = started()

@@ -15,7 +15,6 @@ from pliant.experiments.journal import json_ready
 from pliant.experiments.suites import (
     FAMILIES,
     SUITES,
-    describe,
     draw_mechanism,
     draw_trial,
     family_of,
@@ -35,12 +34,12 @@ def smoke() -> list[suites.SuiteTrial]:
 
 
 def described(trials: list[suites.SuiteTrial]) -> list[tuple[str, dict]]:
-    return [(trial.name, json_ready(describe(trial.spec))) for trial in trials]
+    return [(trial.name, json_ready(trial.spec.describe())) for trial in trials]
 
 
 def test_suites_are_reproducible(smoke: list[suites.SuiteTrial]) -> None:
     again = suite("smoke")
-    assert [(name, json_ready(describe(spec))) for name, spec in again] == described(smoke)
+    assert [(name, json_ready(spec.describe())) for name, spec in again] == described(smoke)
     other = generate(SUITES["smoke"].seed + 1, 3)
     assert described(other) != described(smoke[:3])
 
@@ -148,13 +147,13 @@ def test_doors_are_in_range(family: str) -> None:
 
 def test_descriptions_identify_the_mechanism(smoke: list[suites.SuiteTrial]) -> None:
     drawer, door = smoke[0].spec, smoke[1].spec
-    text = json.dumps(json_ready(describe(drawer)))  # JSON-ready
+    text = json.dumps(json_ready(drawer.describe()))  # JSON-ready
     mech = json.loads(text)["mechanism"]
     assert mech["type"] == "prismatic" and mech["travel_m"] == drawer.mechanism.travel_m
     assert mech["axis"] == drawer.mechanism.axis.tolist()
     assert mech["latch"]["breakaway_force_n"] == drawer.mechanism.latch.breakaway_force_n
     assert mech["friction_n"] == drawer.mechanism.friction_n
-    door_mech = describe(door)["mechanism"]
+    door_mech = door.describe()["mechanism"]
     assert door_mech["type"] == "revolute"
     assert door_mech["handle_radius_m"] == door.mechanism.handle_radius_m
     assert door_mech["hinge_axis"] == door.mechanism.hinge_axis.tolist()
