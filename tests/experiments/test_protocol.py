@@ -1,5 +1,6 @@
-"""Tests of pliant.experiments.protocol: the paper's trials, the journal and its resume, the
-summary."""
+"""Tests of pliant.experiments.protocol: the paper's trials and their draws, their journal
+names and plan, the summary. The runner itself (resume, workers, errors, Dask) is tested in
+test_runner.py."""
 
 from __future__ import annotations
 
@@ -86,41 +87,44 @@ def test_projection_ablation_pairs_differ_only_in_the_projection() -> None:
         assert a.mechanism.latch.breakaway_force_n == 20.0
 
 
-def test_bad_counts_raise() -> None:
+def test_bad_counts_and_trials_raise(tmp_path: Path) -> None:
     with pytest.raises(ParameterError, match="trials_per_device"):
         paper_protocol(0)
-    with pytest.raises(ParameterError, match="workers"):
-        run_protocol([], Path("unused"), workers=0)
+    with pytest.raises(ParameterError, match="trials"):
+        projection_ablation(trials=0)
+    spec = unreachable()
+    for device in ("", "a/b", 3):
+        with pytest.raises(ParameterError, match="device names"):
+            run_protocol([(device, spec)], tmp_path, workers=1, progress=False)
+    with pytest.raises(ParameterError, match="TrialSpec"):
+        run_protocol([("drawer", "not a spec")], tmp_path, workers=1, progress=False)
+    assert not any(tmp_path.iterdir())
 
 
-def test_journal_resume_and_summary(tmp_path: Path) -> None:
+def test_journal_names_plan_and_summary(tmp_path: Path) -> None:
     trials = [*short(paper_protocol(1)[:2]), ("drawer", unreachable())]
-    first = run_protocol(trials, tmp_path, workers=2, progress=False)
+    description = protocol_description(1)
+    report = run_protocol(trials, tmp_path, workers=1, progress=False, description=description)
     names = ["drawer-0", "cupboard_door-0", "drawer-1"]
-    assert sorted(first["ran"]) == sorted(names) and first["skipped"] == []
-    assert first["outcomes"] == {
+    assert report["ran"] == names and report["skipped"] == []
+    assert report["outcomes"] == {
         "drawer-0": "timeout",
         "cupboard_door-0": "timeout",
         "drawer-1": "error",
     }
+    plan = json.loads((tmp_path / journal.PLAN_FILE).read_text())
+    assert plan == {"description": journal.json_ready(description), "trials": names}
     records = {name: json.loads(journal.record_path(tmp_path, name).read_text()) for name in names}
     assert records["drawer-0"]["device"] == "drawer" and records["drawer-0"]["index"] == 0
+    assert records["drawer-1"]["device"] == "drawer" and records["drawer-1"]["index"] == 1
     assert records["drawer-0"]["spec"] == journal.json_ready(trials[0][1].describe())
     assert records["drawer-0"]["result"]["metrics"]["peak_force_n"] > 0.0
     assert journal.series_path(tmp_path, "drawer-0").is_file()
     assert "PlacementError" in records["drawer-1"]["result"]["reason"]
 
-    kept = journal.record_path(tmp_path, "drawer-0")
-    mtime = kept.stat().st_mtime_ns
-    journal.record_path(tmp_path, "cupboard_door-0").unlink()
-    second = run_protocol(trials, tmp_path, workers=1, progress=False)
-    # the deleted trial runs again, and so does the error; the finished one is kept
-    assert sorted(second["ran"]) == ["cupboard_door-0", "drawer-1"]
-    assert second["skipped"] == ["drawer-0"]
-    assert kept.stat().st_mtime_ns == mtime
-
     summary = summarize(tmp_path)
     assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    assert summary["protocol"] == journal.json_ready(description)
     drawer = summary["devices"]["drawer"]
     assert drawer["trials"] == 2 and drawer["successes"] == 0
     assert drawer["outcomes"]["timeout"] == 1 and drawer["outcomes"]["error"] == 1
@@ -146,6 +150,7 @@ def test_summary_counts_missing_trials(tmp_path: Path) -> None:
 
 
 def test_a_directory_of_another_protocol_is_refused(tmp_path: Path) -> None:
+    """Another seed draws other trials under the same names (the runner refuses them)."""
     run_protocol(short(paper_protocol(1)[:1]), tmp_path, workers=1, progress=False)
     other = short(paper_protocol(1, seed=1)[:1])
     with pytest.raises(ParameterError, match="different trial"):
