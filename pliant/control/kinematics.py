@@ -21,6 +21,20 @@ class HandKinematics(NamedTuple):
     J_world: np.ndarray  # (6, n) rows: linear velocity [m/s], angular velocity [rad/s], world
 
 
+class Distances(NamedTuple):
+    """The robot's collision pairs closer than a query distance, at one configuration.
+
+    A pair is two collision geometries of the robot (arm and torso, hand and base, hand and
+    floor, ...). Its distance is signed (< 0: penetration depth) and changes at ``ḋ = J q̇``,
+    ``J = nᵀ (J_p(b) − J_p(a))`` with ``n`` the unit vector from the nearest point of ``a`` to
+    that of ``b`` and ``J_p`` the world-frame point Jacobians (``docs/conventions.md``).
+    """
+
+    distance_m: np.ndarray  # (m,) signed distance of each pair [m]
+    J: np.ndarray  # (m, n) rate of each distance per unit of q̇ [m/s per m/s or rad/s]
+    pairs: tuple[tuple[str, str], ...]  # (m,) the pairs' geometry names, for diagnostics
+
+
 @runtime_checkable
 class Kinematics(Protocol):
     """Forward kinematics and Jacobian of the hand for a configuration ``q``.
@@ -37,4 +51,18 @@ class Kinematics(Protocol):
 
     def evaluate(self, q: np.ndarray) -> HandKinematics:
         """Hand pose and Jacobian at ``q`` (shape (n,))."""
+        ...
+
+
+@runtime_checkable
+class CollisionKinematics(Kinematics, Protocol):
+    """:class:`Kinematics` that also knows the distances between the robot's own parts.
+
+    Needed by the self-collision avoidance of the whole-body IK
+    (:mod:`pliant.control.limits`, Sec. II-D); which pairs count is the adapter's choice (its
+    robot model's collision geometry).
+    """
+
+    def distances(self, q: np.ndarray, max_distance_m: float) -> Distances:
+        """The pairs closer than ``max_distance_m`` [m] at ``q`` (n,), with their Jacobians."""
         ...

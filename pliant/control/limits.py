@@ -1,0 +1,123 @@
+"""Inequality limits of the whole-body IK beyond the joint boxes: self-collision avoidance.
+
+Sec. II-D: the platform control is "based on existing schemes for self collision and joint limit
+avoidance" [Khatib 1986]. The joint-limit part is in :mod:`pliant.control.ik` (a repulsion in the
+null space, and position bounds that are never crossed). This module adds the distances between
+the robot's collision pairs, as the **velocity damper** of Faverjon and Tournassoud (ICRA 1987),
+the scheme of mink's ``CollisionAvoidanceLimit``: for each pair closer than the detection
+distance ``d_i``, its distance ``d`` may shrink at most at
+
+    ḋ ≥ −ξ (d − d_s) / (d_i − d_s),
+
+i.e. at the approach speed ``ξ`` at ``d_i``, at zero speed at the safety distance ``d_s``, and
+it must grow again below ``d_s``. With ``ḋ = J_d q̇`` (:class:`pliant.control.kinematics.
+Distances`) each pair is one row ``−J_d q̇ ≤ ξ (d − d_s) / (d_i − d_s)`` of
+``G q̇ ≤ h`` (:class:`Constraint`), which the IK enforces with priority over the hand task. A
+repulsion in the null space of the hand task (``repulsion_gain_1_s``) moves the robot, its base
+above all, away from a pair before the row has to act, as Khatib's potential fields do.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from pliant.control import checks
+from pliant.control.kinematics import Distances
+from pliant.errors import ParameterError
+
+
+class Constraint(NamedTuple):
+    """Linear inequality rows on the joint velocities: ``G q̇ ≤ h``."""
+
+    G: np.ndarray  # (m, n) [m/s per unit of q̇]
+    h: np.ndarray  # (m,) [m/s]
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionAvoidanceParams:
+    """The velocity damper on the robot's collision pairs (module docstring).
+
+    Attributes:
+        min_distance_m: safety distance d_s [m], >= 0: no pair comes closer (0 = contact).
+            Default 1 cm: the tracking error of the joint loop, plus margin.
+        detection_distance_m: influence distance d_i [m], > d_s: pairs farther apart are free.
+            Default 5 cm: the upper arm hangs 5–9 cm in front of the torso in the comfortable
+            posture, where nothing should act.
+        approach_speed_m_s: ξ [m/s], > 0, the largest approach speed of a pair, at d_i.
+            Default 0.1 m/s: twice the fastest v_d of the paper (Sec. III-C), so a hand task
+            moving the arm towards the body is slowed only near the body.
+        repulsion_gain_1_s: k_r [1/s], >= 0, of the null-space push away from a pair inside
+            d_i: it asks ``ḋ = k_r (d_i − d)`` of the redundant joints (0 disables).
+    """
+
+    min_distance_m: float = 0.01
+    detection_distance_m: float = 0.05
+    approach_speed_m_s: float = 0.1
+    repulsion_gain_1_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "min_distance_m", checks.non_negative("min_distance_m", self.min_distance_m))
+        detection = checks.positive("detection_distance_m", self.detection_distance_m)
+        if detection <= self.min_distance_m:
+            raise ParameterError(
+                f"detection_distance_m must be > min_distance_m = {self.min_distance_m} m, "
+                f"got {self.detection_distance_m!r}"
+            )
+        set_(self, "detection_distance_m", detection)
+        set_(
+            self,
+            "approach_speed_m_s",
+            checks.positive("approach_speed_m_s", self.approach_speed_m_s),
+        )
+        set_(
+            self,
+            "repulsion_gain_1_s",
+            checks.non_negative("repulsion_gain_1_s", self.repulsion_gain_1_s),
+        )
+
+
+class CollisionAvoidanceLimit:
+    """The rows and the null-space repulsion of :class:`CollisionAvoidanceParams`."""
+
+    def __init__(self, params: CollisionAvoidanceParams) -> None:
+        self.params = params
+        self._slope = params.approach_speed_m_s / (
+            params.detection_distance_m - params.min_distance_m
+        )  # ξ / (d_i − d_s) [1/s]
+
+    def constraint(self, distances: Distances) -> Constraint | None:
+        """``−J_d q̇ ≤ ξ (d − d_s) / (d_i − d_s)`` for each pair closer than ``d_i``.
+
+        Args:
+            distances: the pairs' distances and their Jacobians at the current q.
+
+        Returns:
+            The rows, or None when no pair is within the detection distance.
+        """
+        near = distances.distance_m < self.params.detection_distance_m  # (m,)
+        if not near.any():
+            return None
+        d = distances.distance_m[near]
+        return Constraint(-distances.J[near], self._slope * (d - self.params.min_distance_m))
+
+    def repulsion(self, distances: Distances) -> np.ndarray | None:
+        """Joint velocities (n,) that push every pair inside ``d_i`` apart, or None.
+
+        Each pair asks ``ḋ = k_r (d_i − d)``; the least-norm joint motion for it,
+        ``J_dᵀ k_r (d_i − d) / |J_d|²``, is summed over the pairs. The IK adds the result to
+        its null-space reference, so it never disturbs the hand.
+        """
+        gain = self.params.repulsion_gain_1_s
+        d_i = self.params.detection_distance_m
+        near = distances.distance_m < d_i
+        if gain == 0.0 or not near.any():
+            return None
+        J = distances.J[near]  # (k, n)
+        norm_sq = np.einsum("ij,ij->i", J, J)  # (k,)
+        usable = norm_sq > 1e-12  # a pair no joint can move apart asks nothing
+        rate = gain * (d_i - distances.distance_m[near][usable]) / norm_sq[usable]  # (k',)
+        return rate @ J[usable]
