@@ -9,7 +9,8 @@ Blocks, in the order of the data flow (``docs/controller.md``):
 - :class:`TranslationalAdmittance` -- eq. (1)–(3): attractor ``v_d d`` → compliant velocity.
 - :class:`RotationalFollower` -- eq. (4): moment → angular velocity (zero stiffness).
 - :class:`MechanismOperator` -- the four above in one tick → desired hand twist.
-- :func:`solve_ik` -- whole-body differential IK of base and arm (Sec. II-B, II-D).
+- :class:`WholeBodyIK` -- whole-body differential IK of base and arm (Sec. II-B, II-D), with
+  :class:`CollisionAvoidanceParams` for self-collision avoidance.
 - :class:`JointPD` -- the inner joint loop (Sec. II-B).
 - :class:`Supervisor` -- limits, goal, stall, invalid or stale inputs.
 - :class:`WholeBodyController` -- the whole 1 kHz tick; kinematics injected (:class:`Kinematics`).
@@ -29,9 +30,10 @@ from pliant.control.estimator import (
     MovingAverage,
     MovingAverageParams,
 )
-from pliant.control.ik import IKSolution, WholeBodyIKParams, solve_ik
+from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
-from pliant.control.kinematics import HandKinematics, Kinematics
+from pliant.control.kinematics import CollisionKinematics, Distances, HandKinematics, Kinematics
+from pliant.control.limits import CollisionAvoidanceLimit, CollisionAvoidanceParams, Constraint
 from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.strategies import (
@@ -44,11 +46,16 @@ from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
 
 __all__ = [
     "AdmittanceOutput",
+    "CollisionAvoidanceLimit",
+    "CollisionAvoidanceParams",
+    "CollisionKinematics",
+    "Constraint",
     "ControlOutput",
     "ControllerParams",
     "DirectionEstimate",
     "DirectionEstimator",
     "DirectionEstimatorParams",
+    "Distances",
     "FixedDirectionParams",
     "ForceAdaptiveDirectionParams",
     "HandKinematics",
@@ -71,9 +78,9 @@ __all__ = [
     "TranslationalAdmittance",
     "TranslationalAdmittanceParams",
     "WholeBodyController",
+    "WholeBodyIK",
     "WholeBodyIKParams",
     "WrenchConditioner",
     "WrenchConditioningParams",
     "project_onto",
-    "solve_ik",
 ]

@@ -8,7 +8,8 @@ One :meth:`WholeBodyController.step` runs, in this order (the one-way data flow 
     J q̇            ──► hand velocity ─┐
     raw F/T, R      ──────────────────┴► MechanismOperator ──► twist ẋ_d   (eq. 1–4)
     wrench, ṗ_filt  ──► Supervisor.step                 (limits, goal, stall)
-    ẋ_d             ──► solve_ik ──► q̇_d (base + arm)   (Sec. II-B, II-D)
+    q               ──► Kinematics.distances            (self-collision pairs: injected)
+    ẋ_d             ──► WholeBodyIK ──► q̇_d (base + arm) (Sec. II-B, II-D)
     q̇_d (arm)      ──► JointPD ──► τ                   (Sec. II-B)
 
 The base joints are velocity-commanded (their q̇_d goes to the base); the arm joints are
@@ -24,9 +25,9 @@ import numpy as np
 
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
-from pliant.control.ik import IKSolution, WholeBodyIKParams, solve_ik
+from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
-from pliant.control.kinematics import Kinematics
+from pliant.control.kinematics import CollisionKinematics, Kinematics
 from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
 from pliant.control.supervisor import Status, Supervisor, SupervisorParams, SupervisorState
 from pliant.errors import ParameterError
@@ -94,6 +95,13 @@ class WholeBodyController:
             raise ParameterError(
                 f"kinematics has {kinematics.n_joints} joints, params.ik {params.ik.n_joints}"
             )
+        self.ik = WholeBodyIK(params.ik)
+        self._detection_m = self.ik.detection_distance_m
+        if self._detection_m is not None and not isinstance(kinematics, CollisionKinematics):
+            raise ParameterError(
+                "kinematics must provide distances(q, max_distance_m) (CollisionKinematics) "
+                "for the collision damper params.ik.collision"
+            )
         self.params = params
         self.kinematics = kinematics
         self.operator = MechanismOperator(params.operator)
@@ -156,7 +164,10 @@ class WholeBodyController:
             self.operator.halt()
         q_ref = q.copy()
         q_ref[nb:] = pd.q_d  # the limits apply to the integrated reference
-        ik = solve_ik(self.params.ik, hand, q_ref, op.twist, dt)
+        distances = (
+            None if self._detection_m is None else self.kinematics.distances(q, self._detection_m)
+        )
+        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances)
         tau = pd.step(dt, ik.qdot[nb:], q[nb:], qdot[nb:], tau_ff)
         return ControlOutput(tau, ik.qdot[:nb], ik.qdot, op, state, ik)
 

@@ -11,7 +11,11 @@ Per tick, with ``J = J_world`` (6, n), ``W = diag(joint_weights)``:
 1. **Null-space reference** ``q̇₀``: ``k_posture (q_comfort − q_arm)`` on the arm joints plus a
    repulsion ``k_limit · (depth inside the margin band)`` on every joint closer than
    ``limit_margin_rad`` to a position limit, clipped to ``±q̇_max / 2`` so that a large posture
-   error alone cannot use up the speed budget of step 5 (and slow the task down).
+   error alone cannot use up the speed budget of step 5 (and slow the task down). With
+   ``hand_in_base_m`` (the platform control of Sec. II-D), the base's entries pull the base
+   towards the pose that puts the hand at that place of the base frame, ``k_b`` times the
+   error: the base keeps the arm's reach as the hand travels, and the arm, projected into the
+   task's null space, keeps the hand where it is.
 2. **Weighted damped least squares** with the null space folded in (one 6×6 inverse)::
 
        J⁺ = W⁻¹Jᵀ (J W⁻¹ Jᵀ + λ² I)⁻¹,   q̇ = q̇₀ + J⁺ (ẋ − J q̇₀)
@@ -26,15 +30,26 @@ Per tick, with ``J = J_world`` (6, n), ``W = diag(joint_weights)``:
 4. **Position limits, never crossed**: a joint whose ``q̇`` would leave
    ``[(q_lower − q)/dt, (q_upper − q)/dt]`` is held at that bound (also within ``±q̇_max``) and
    the task is re-solved by the free joints (its column gets zero weight), in the style of the
-   saturation in the null space of Flacco et al. 2012; each pass adds at least one joint, so at
-   most n passes (usually none).
+   saturation in the null space of Flacco et al. 2012. **Inequality rows** ``G q̇ ≤ h`` (the
+   self-collision velocity damper of :mod:`pliant.control.limits`, when the robot's distances
+   are given) are handled the same way: a violated row becomes an equality ``C q̇ = c`` solved
+   first, and the task in its null space,
+
+       y = q̇₀ + W⁻¹Cᵀ M⁻¹ (c − C q̇₀),   M = C W⁻¹ Cᵀ + μ I,
+       P = W⁻¹Jᵀ − W⁻¹Cᵀ M⁻¹ C W⁻¹ Jᵀ,   q̇ = y + P (J P + λ² I)⁻¹ (ẋ − J y),
+
+   so the hand yields only what the limit takes (the admittance then sees the resistance, as
+   from any constraint). Each pass adds at least one joint or row, so at most n + m passes
+   (usually none: the fast path is steps 1–3 alone).
 5. **Velocity limits, direction kept**: if any ``|q̇_i| > q̇_max,i``, the base's planar speed
    ``|(ẋ, ẏ)|`` exceeds ``base_speed_max_m_s`` or its ``|ψ̇|`` exceeds
    ``base_yaw_rate_max_rad_s``, the whole ``q̇`` is scaled by one factor in (0, 1], so the hand
    keeps moving along the commanded direction, only slower. Scaling keeps the position bounds
    (their box contains 0 when ``q`` is within limits).
 
-The inputs ``q``, ``twist`` and ``J`` are not validated per tick (cost); ``dt`` is.
+The repulsion of :meth:`pliant.control.limits.CollisionAvoidanceLimit.repulsion` is added to
+``q̇₀`` before its clip. :class:`WholeBodyIK` holds the per-robot tables the tick uses; the
+inputs ``q``, ``twist`` and ``J`` are not validated per tick (cost); ``dt`` is.
 """
 
 from __future__ import annotations
@@ -48,12 +63,15 @@ import numpy as np
 
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
-from pliant.control.kinematics import HandKinematics
+from pliant.control.kinematics import Distances, HandKinematics
+from pliant.control.limits import CollisionAvoidanceLimit, CollisionAvoidanceParams, Constraint
 from pliant.errors import ParameterError
 
 _UNLIMITED = 1e300  # stand-in band edge of an unlimited joint [rad or m]
 _EYE6 = np.eye(6)
 _EYE6.setflags(write=False)
+_ROW_DAMPING = 1e-10  # μ of the inequality rows' M, against dependent rows
+_ROW_TOLERANCE = 1e-9  # a row counts as violated beyond this [m/s]
 
 
 def _limit_vector(name: str, value: ArrayLike, infinity: float) -> np.ndarray:
@@ -71,7 +89,7 @@ def _limit_vector(name: str, value: ArrayLike, infinity: float) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class WholeBodyIKParams:
-    """Limits, weights, damping and null-space gains of :func:`solve_ik`.
+    """Limits, weights, damping and null-space gains of :class:`WholeBodyIK`.
 
     Joint order and units follow ``docs/conventions.md``: the first ``n_base`` entries are the
     base's ``(x, y, yaw)`` in [m, m, rad] (velocities [m/s, m/s, rad/s]), then the arm joints in
@@ -96,6 +114,13 @@ class WholeBodyIKParams:
         limit_margin_rad: width of the band inside each limit where the repulsion acts, scalar
             or shape (n,), ≥ 0 and below half of each joint's range [rad; m for base x, y].
         limit_gain_1_s: k_limit ≥ 0 of the repulsion from the limits [1/s].
+        hand_in_base_m: where the base keeps the hand, (x, y) in the base frame [m], at least
+            5 cm from the base centre (e.g. the hand's place in the comfortable posture); None
+            for no base follow. Needs n_base = 3.
+        base_follow_gain_1_s: k_b ≥ 0 of the base's pull towards the pose that puts the hand
+            there [1/s] (module docstring, step 1).
+        collision: the self-collision velocity damper (:mod:`pliant.control.limits`), or None
+            for none; it needs the robot's distances at each solve.
     """
 
     q_lower: ArrayLike
@@ -112,18 +137,10 @@ class WholeBodyIKParams:
     posture_gain_1_s: float = 1.0
     limit_margin_rad: ArrayLike = 0.1
     limit_gain_1_s: float = 2.0
+    hand_in_base_m: ArrayLike | None = None
+    base_follow_gain_1_s: float = 1.0
+    collision: CollisionAvoidanceParams | None = None
     n_joints: int = field(init=False, repr=False)
-    weight_inv: np.ndarray = field(init=False, repr=False)  # (n,) diagonal of W⁻¹
-    qdot_max_inv: np.ndarray = field(init=False, repr=False)  # (n,) 1 / q̇_max
-    qdot_max_inv_list: tuple[float, ...] = field(init=False, repr=False)  # the same, floats
-    none_saturated: np.ndarray = field(init=False, repr=False)  # (n,) all False, read-only
-    # Per joint, the floats of steps 1, 4 and 5: q_lower, q_upper, the band edges
-    # q_lower + margin and q_upper − margin (±1e300 for an unlimited joint: finite, so that
-    # 0·∞ cannot make a NaN), q_comfort (0 on the base), k_limit, k_posture (0 on the base),
-    # −q̇_max / 2 and q̇_max / 2 (the clip of q̇₀).
-    joint_table: tuple[tuple[float, ...], ...] = field(init=False, repr=False)
-    damping_eye: np.ndarray = field(init=False, repr=False)  # (6, 6) λ₀² I
-    threshold_sq: float = field(init=False, repr=False)  # ε²
 
     def __post_init__(self) -> None:
         n_base = self.n_base
@@ -143,65 +160,56 @@ class WholeBodyIKParams:
                 f"q_upper must be > q_lower in every entry, got {lower.tolist()} and "
                 f"{upper.tolist()}"
             )
-        qdot_max = checks.positive_vector("qdot_max", self.qdot_max, n)
         comfort = checks.vector("q_comfort_arm", self.q_comfort_arm, n - n_base)
         if np.any(comfort < lower[n_base:]) or np.any(comfort > upper[n_base:]):
             raise ParameterError(
                 f"q_comfort_arm must be within [q_lower, q_upper] of the arm joints, got "
                 f"{comfort.tolist()}"
             )
-        weights = checks.positive_vector("joint_weights", self.joint_weights, n)
         margin = checks.non_negative_vector("limit_margin_rad", self.limit_margin_rad, n)
         if np.any(2.0 * margin >= upper - lower):
             raise ParameterError(
                 f"limit_margin_rad must be < half of each joint's range "
                 f"{((upper - lower) / 2.0).tolist()}, got {margin.tolist()}"
             )
-        threshold = checks.positive("singular_value_threshold", self.singular_value_threshold)
-        posture_gain = checks.non_negative("posture_gain_1_s", self.posture_gain_1_s)
-        limit_gain = checks.non_negative("limit_gain_1_s", self.limit_gain_1_s)
-        damping = checks.positive("damping", self.damping)
-        comfort_full = np.zeros(n)
-        comfort_full[n_base:] = comfort
-        posture_gains = np.full(n, posture_gain)
-        posture_gains[:n_base] = 0.0
-        columns = (
-            lower,
-            upper,
-            np.maximum(lower + margin, -_UNLIMITED),
-            np.minimum(upper - margin, _UNLIMITED),
-            comfort_full,
-            np.full(n, limit_gain),
-            posture_gains,
-            -0.5 * qdot_max,
-            0.5 * qdot_max,
-        )
-        joint_table = tuple(zip(*(column.tolist() for column in columns), strict=True))
+        hand_in_base = None
+        if self.hand_in_base_m is not None:
+            if n_base != 3:
+                raise ParameterError("hand_in_base_m needs a mobile base (n_base = 3)")
+            hand_in_base = checks.vector("hand_in_base_m", self.hand_in_base_m, 2)
+            if float(np.hypot(*hand_in_base)) < 0.05:
+                raise ParameterError(
+                    f"hand_in_base_m must be at least 0.05 m from the base centre, got "
+                    f"{hand_in_base.tolist()}"
+                )
+        if self.collision is not None and not isinstance(self.collision, CollisionAvoidanceParams):
+            raise ParameterError(
+                f"collision must be CollisionAvoidanceParams or None, got {self.collision!r}"
+            )
         canonical = {
             "q_lower": lower,
             "q_upper": upper,
-            "qdot_max": qdot_max,
+            "qdot_max": checks.positive_vector("qdot_max", self.qdot_max, n),
             "q_comfort_arm": comfort,
             "n_base": n_base,
             "base_speed_max_m_s": checks.positive("base_speed_max_m_s", self.base_speed_max_m_s),
             "base_yaw_rate_max_rad_s": checks.positive(
                 "base_yaw_rate_max_rad_s", self.base_yaw_rate_max_rad_s
             ),
-            "joint_weights": weights,
-            "damping": damping,
+            "joint_weights": checks.positive_vector("joint_weights", self.joint_weights, n),
+            "damping": checks.positive("damping", self.damping),
             "damping_max": checks.non_negative("damping_max", self.damping_max),
-            "singular_value_threshold": threshold,
-            "posture_gain_1_s": posture_gain,
+            "singular_value_threshold": checks.positive(
+                "singular_value_threshold", self.singular_value_threshold
+            ),
+            "posture_gain_1_s": checks.non_negative("posture_gain_1_s", self.posture_gain_1_s),
             "limit_margin_rad": margin,
-            "limit_gain_1_s": limit_gain,
+            "limit_gain_1_s": checks.non_negative("limit_gain_1_s", self.limit_gain_1_s),
+            "hand_in_base_m": hand_in_base,
+            "base_follow_gain_1_s": checks.non_negative(
+                "base_follow_gain_1_s", self.base_follow_gain_1_s
+            ),
             "n_joints": n,
-            "weight_inv": checks.frozen(1.0 / weights),
-            "qdot_max_inv": checks.frozen(1.0 / qdot_max),
-            "qdot_max_inv_list": tuple((1.0 / qdot_max).tolist()),
-            "none_saturated": checks.frozen(np.zeros(n), dtype=bool),
-            "joint_table": joint_table,
-            "damping_eye": checks.frozen(damping**2 * np.eye(6)),
-            "threshold_sq": threshold**2,
         }
         for name, value in canonical.items():
             object.__setattr__(self, name, value)
@@ -214,145 +222,284 @@ class IKSolution(NamedTuple):
     scale: float  # uniform factor in (0, 1] applied for the velocity limits (1: none active)
     saturated: np.ndarray  # (n,) bool, joints held at a position-limit bound this tick
     twist_error: np.ndarray  # (6,) J q̇ − twist [m/s, rad/s], world frame
+    active_rows: int  # inequality rows (self-collision) enforced as equalities this tick
 
 
-def _weighted_dls(
-    params: WholeBodyIKParams,
-    J: np.ndarray,
-    weight_inv: np.ndarray,
-    qdot_0: np.ndarray,
-    twist: np.ndarray,
-) -> np.ndarray:
-    """``q̇₀ + J⁺(ẋ − J q̇₀)`` with the damped weighted pseudo-inverse (steps 2 and 3).
-
-    A zero in ``weight_inv`` removes that joint from the task: its ``q̇`` stays ``q̇₀``.
-    """
-    JW = J * weight_inv  # (6, n) J W⁻¹
-    A = JW.dot(J.T)  # (6, 6) J W⁻¹ Jᵀ
-    A += params.damping_eye
-    A_inv = np.linalg.inv(A)
-    sigma_sq = 1.0 / sum(A_inv.diagonal().tolist())  # σ̃² (the trace, without a numpy call)
-    threshold_sq = params.threshold_sq
-    if sigma_sq < threshold_sq:
-        A += (params.damping_max**2 * (1.0 - sigma_sq / threshold_sq)) * _EYE6
-        A_inv = np.linalg.inv(A)
-    return qdot_0 + A_inv.dot(twist - J.dot(qdot_0)).dot(JW)
-
-
-def solve_ik(
-    params: WholeBodyIKParams,
-    kin: HandKinematics,
-    q: np.ndarray,
-    twist: np.ndarray,
-    dt: float,
-) -> IKSolution:
-    """Joint velocities that realise the hand ``twist`` within all limits (Sec. II-B, II-D).
+class WholeBodyIK:
+    """The whole-body IK of Sec. II-B and II-D (module docstring): params and per-robot tables.
 
     Args:
-        params: limits, weights, damping and null-space gains.
-        kin: the hand kinematics evaluated at ``q`` (only ``J_world`` (6, n) is used).
-        q: configuration (x, y, yaw, q_arm...), shape (n,) [m, m, rad, rad...].
-        twist: desired hand twist (v, ω), world frame, shape (6,) [m/s, rad/s].
-        dt: timestep in [s], > 0: the step over which ``q + q̇ dt`` must stay within limits.
-
-    Returns:
-        ``q̇`` (n,) with ``q_lower ≤ q + q̇ dt ≤ q_upper`` (when ``q`` is within limits; a joint
-        outside is driven back at up to ``q̇_max``), every speed limit met, the velocity
-        scale, the joints held at a position bound, and ``J q̇ − twist``.
+        params: limits, weights, damping, null-space gains and the collision damper.
     """
-    if not 0.0 < dt < math.inf:
-        raise ParameterError(f"dt must be a finite timestep > 0 s, got {dt!r}")
-    J = kin.J_world  # (6, n)
-    # Step 1 on Python floats, cheaper than a dozen numpy calls for n ≈ 10. The comparisons
-    # are those of np.maximum / np.minimum (a tie gives the second operand, NaN propagates).
-    q_list = q.tolist()
-    qdot_0_list = []
-    for q_i, joint in zip(q_list, params.joint_table, strict=True):
-        _, _, band_low, band_high, comfort, k_limit, k_posture, null_min, null_max = joint
-        # Repulsion: > 0 below the lower band edge, < 0 above the upper one (bands do not
-        # overlap), k_limit (band edge − q); then k_posture (q_comfort − q).
-        up = (band_low - q_i) * k_limit
-        if up <= 0.0:
-            up = 0.0
-        down = (band_high - q_i) * k_limit
-        v = (up if up < down else down) + (comfort - q_i) * k_posture
-        if v <= null_min:
-            v = null_min
-        elif v >= null_max:
-            v = null_max
-        qdot_0_list.append(v)
-    qdot_0 = np.array(qdot_0_list)  # (n,)
-    qdot = _weighted_dls(params, J, params.weight_inv, qdot_0, twist)
-    # Step 4 check and step 5 ratio in one pass on Python floats: does any joint leave
-    # [q_lower, q_upper] within dt, and max |q̇_i| / q̇_max,i.
-    qdot_list = qdot.tolist()
-    crossing = False
-    ratio = -math.inf
-    limits = zip(qdot_list, q_list, params.joint_table, params.qdot_max_inv_list, strict=True)
-    for v, q_i, joint, inv_max in limits:
-        step = v * dt
-        if step < joint[0] - q_i or step > joint[1] - q_i:  # below q_lower − q, above q_upper − q
-            crossing = True
-            break
-        r = abs(v) * inv_max
-        if r > ratio or ratio == -math.inf:  # the first value, then max()'s rule
-            ratio = r
-    if crossing:
-        # (2, n) the q̇ that reaches q_lower / q_upper in dt
-        bounds = np.array((params.q_lower - q, params.q_upper - q)) * (1.0 / dt)
-        saturated = (qdot < bounds[0]) | (qdot > bounds[1])  # (n,)
-        qdot = _saturate(params, J, twist, qdot_0, qdot, bounds, saturated)
-        qdot_list = qdot.tolist()
-        ratio = max(abs(v) * w for v, w in zip(qdot_list, params.qdot_max_inv_list, strict=True))
-    else:
-        saturated = params.none_saturated
-    # Step 5: one scale for every velocity limit.
-    if params.n_base:
-        vx, vy, yaw_rate = qdot_list[:3]
-        ratio = max(
-            ratio,
-            math.hypot(vx, vy) / params.base_speed_max_m_s,
-            abs(yaw_rate) / params.base_yaw_rate_max_rad_s,
+
+    def __init__(self, params: WholeBodyIKParams) -> None:
+        if not isinstance(params, WholeBodyIKParams):
+            raise ParameterError(f"params must be WholeBodyIKParams, got {params!r}")
+        self.params = params
+        n = params.n_joints
+        lower, upper, qdot_max = params.q_lower, params.q_upper, params.qdot_max
+        margin = params.limit_margin_rad
+        comfort_full = np.zeros(n)
+        comfort_full[params.n_base :] = params.q_comfort_arm
+        posture_gains = np.full(n, params.posture_gain_1_s)
+        posture_gains[: params.n_base] = 0.0
+        columns = (
+            lower,
+            upper,
+            np.maximum(lower + margin, -_UNLIMITED),
+            np.minimum(upper - margin, _UNLIMITED),
+            comfort_full,
+            np.full(n, params.limit_gain_1_s),
+            posture_gains,
+            -0.5 * qdot_max,
+            0.5 * qdot_max,
         )
-    scale = 1.0
-    if ratio > 1.0:
-        scale = 1.0 / ratio
-        qdot *= scale
-    return IKSolution(qdot, scale, saturated, J.dot(qdot) - twist)
+        # Per joint, the floats of steps 1, 4 and 5: q_lower, q_upper, the band edges
+        # q_lower + margin and q_upper − margin (±1e300 for an unlimited joint: finite, so that
+        # 0·∞ cannot make a NaN), q_comfort (0 on the base), k_limit, k_posture (0 on the base),
+        # −q̇_max / 2 and q̇_max / 2 (the clip of q̇₀).
+        self._joint_table = tuple(zip(*(column.tolist() for column in columns), strict=True))
+        self._weight_inv = checks.frozen(1.0 / params.joint_weights)  # (n,) diagonal of W⁻¹
+        self._qdot_max_inv_list = tuple((1.0 / qdot_max).tolist())  # (n,) 1 / q̇_max
+        self._none_saturated = checks.frozen(np.zeros(n), dtype=bool)  # (n,) all False
+        self._damping_eye = checks.frozen(params.damping**2 * np.eye(6))  # (6, 6) λ₀² I
+        self._threshold_sq = params.singular_value_threshold**2  # ε²
+        self._null_clip = (-0.5 * qdot_max, 0.5 * qdot_max)  # (n,) each, the clip of q̇₀
+        follow = params.hand_in_base_m
+        # (x_b, y_b, atan2(y_b, x_b), k_b) of the base follow, or None
+        self._follow = (
+            None
+            if follow is None or params.base_follow_gain_1_s == 0.0
+            else (*follow.tolist(), math.atan2(follow[1], follow[0]), params.base_follow_gain_1_s)
+        )
+        self.collision = (
+            None if params.collision is None else CollisionAvoidanceLimit(params.collision)
+        )
 
+    @property
+    def detection_distance_m(self) -> float | None:
+        """The distance within which the solve needs the robot's pairs [m]; None: no damper."""
+        return None if self.collision is None else self.collision.params.detection_distance_m
 
-def _saturate(
-    params: WholeBodyIKParams,
-    J: np.ndarray,
-    twist: np.ndarray,
-    qdot_0: np.ndarray,
-    qdot: np.ndarray,
-    bounds: np.ndarray,
-    saturated: np.ndarray,
-) -> np.ndarray:
-    """Step 4: hold violating joints at their bound and re-solve with the others.
+    def solve(
+        self,
+        kin: HandKinematics,
+        q: np.ndarray,
+        twist: np.ndarray,
+        dt: float,
+        distances: Distances | None = None,
+    ) -> IKSolution:
+        """Joint velocities that realise the hand ``twist`` within all limits (Sec. II-B, II-D).
 
-    ``bounds`` (2, n) are the position bounds on q̇; ``saturated`` (n,) enters as the first
-    violators and is updated in place.
-    """
-    lower = bounds[0]
-    upper = bounds[1]
-    weight_inv = params.weight_inv.copy()  # (n,)
-    preset = qdot_0.copy()  # (n,) q̇₀ on free joints, the held value on saturated ones
-    # A held joint takes the bound it crossed, within ±q̇_max (clipping to [lower, upper] then
-    # to ±q̇_max is clipping to this box; a joint outside its range returns at ≤ q̇_max).
-    held = np.minimum(np.maximum(bounds, -params.qdot_max), params.qdot_max)  # (2, n)
-    held_min = held[0]
-    held_max = held[1]
-    new = saturated.copy()
-    # Each pass saturates at least one more joint, so the n-th pass at the latest breaks.
-    for _ in range(qdot.shape[0]):
-        np.copyto(preset, np.minimum(np.maximum(qdot, held_min), held_max), where=new)
-        np.copyto(weight_inv, 0.0, where=new)
-        qdot = _weighted_dls(params, J, weight_inv, preset, twist)
-        new = (qdot < lower) | (qdot > upper)
-        new &= ~saturated
-        if not np.count_nonzero(new):
-            break
-        saturated |= new
-    return qdot
+        Args:
+            kin: the hand kinematics evaluated at ``q`` (``J_world`` (6, n); ``p_world_hand``
+                for the base follow).
+            q: configuration (x, y, yaw, q_arm...), shape (n,) [m, m, rad, rad...].
+            twist: desired hand twist (v, ω), world frame, shape (6,) [m/s, rad/s].
+            dt: timestep in [s], > 0: the step over which ``q + q̇ dt`` must stay within limits.
+            distances: the robot's collision pairs within :attr:`detection_distance_m` (needed
+                when ``params.collision`` is set; ignored otherwise).
+
+        Returns:
+            ``q̇`` (n,) with ``q_lower ≤ q + q̇ dt ≤ q_upper`` (when ``q`` is within limits; a
+            joint outside is driven back at up to ``q̇_max``), every speed limit met, the
+            velocity scale, the joints held at a position bound, ``J q̇ − twist`` and the number
+            of collision rows that had to be enforced.
+        """
+        if not 0.0 < dt < math.inf:
+            raise ParameterError(f"dt must be a finite timestep > 0 s, got {dt!r}")
+        params = self.params
+        J = kin.J_world  # (6, n)
+        rows: Constraint | None = None
+        repulsion = None
+        if self.collision is not None:
+            if distances is None:
+                raise ParameterError(
+                    "distances are required by the collision damper (params.collision)"
+                )
+            rows = self.collision.constraint(distances)
+            repulsion = self.collision.repulsion(distances)
+        # Step 1 on Python floats, cheaper than a dozen numpy calls for n ≈ 10. The comparisons
+        # are those of np.maximum / np.minimum (a tie gives the second operand, NaN propagates).
+        q_list = q.tolist()
+        qdot_0_list = []
+        for q_i, joint in zip(q_list, self._joint_table, strict=True):
+            _, _, band_low, band_high, comfort, k_limit, k_posture, null_min, null_max = joint
+            # Repulsion: > 0 below the lower band edge, < 0 above the upper one (bands do not
+            # overlap), k_limit (band edge − q); then k_posture (q_comfort − q).
+            up = (band_low - q_i) * k_limit
+            if up <= 0.0:
+                up = 0.0
+            down = (band_high - q_i) * k_limit
+            v = (up if up < down else down) + (comfort - q_i) * k_posture
+            if v <= null_min:
+                v = null_min
+            elif v >= null_max:
+                v = null_max
+            qdot_0_list.append(v)
+        if self._follow is not None:
+            self._base_follow(kin, q_list, qdot_0_list)
+        qdot_0 = np.array(qdot_0_list)  # (n,)
+        if repulsion is not None:
+            qdot_0 = np.clip(qdot_0 + repulsion, *self._null_clip)
+        qdot = self._weighted_dls(J, self._weight_inv, qdot_0, twist)
+        # Step 4 check and step 5 ratio in one pass on Python floats: does any joint leave
+        # [q_lower, q_upper] within dt, and max |q̇_i| / q̇_max,i.
+        qdot_list = qdot.tolist()
+        crossing = False
+        ratio = -math.inf
+        limits = zip(qdot_list, q_list, self._joint_table, self._qdot_max_inv_list, strict=True)
+        for v, q_i, joint, inv_max in limits:
+            step = v * dt
+            if step < joint[0] - q_i or step > joint[1] - q_i:  # beyond q_lower − q, q_upper − q
+                crossing = True
+                break
+            r = abs(v) * inv_max
+            if r > ratio or ratio == -math.inf:  # the first value, then max()'s rule
+                ratio = r
+        violated = None if rows is None else rows.G.dot(qdot) > rows.h + _ROW_TOLERANCE
+        active_rows = 0
+        if crossing or (violated is not None and violated.any()):
+            # (2, n) the q̇ that reaches q_lower / q_upper in dt
+            bounds = np.array((params.q_lower - q, params.q_upper - q)) * (1.0 / dt)
+            saturated = (qdot < bounds[0]) | (qdot > bounds[1])  # (n,)
+            qdot, active_rows = self._saturate(
+                J, twist, qdot_0, qdot, bounds, saturated, rows, violated
+            )
+            qdot_list = qdot.tolist()
+            ratio = max(abs(v) * w for v, w in zip(qdot_list, self._qdot_max_inv_list, strict=True))
+        else:
+            saturated = self._none_saturated
+        # Step 5: one scale for every velocity limit.
+        if params.n_base:
+            vx, vy, yaw_rate = qdot_list[:3]
+            ratio = max(
+                ratio,
+                math.hypot(vx, vy) / params.base_speed_max_m_s,
+                abs(yaw_rate) / params.base_yaw_rate_max_rad_s,
+            )
+        scale = 1.0
+        if ratio > 1.0:
+            scale = 1.0 / ratio
+            qdot *= scale
+        return IKSolution(qdot, scale, saturated, J.dot(qdot) - twist, active_rows)
+
+    def _base_follow(self, kin: HandKinematics, q: list[float], qdot_0: list[float]) -> None:
+        """Step 1, platform control: add the base's follow rates to ``q̇₀``, in place.
+
+        The base moves towards the pose that puts the hand at ``hand_in_base_m`` (position
+        ``p_hand − R(ψ) h``, heading facing the hand as at ``h``) at ``k_b`` times the error,
+        within the clip of ``q̇₀``; projected into the null space, the arm compensates, so the
+        hand does not move and the arm keeps its reach.
+        """
+        hx, hy, h_angle, gain = self._follow
+        x, y, yaw = q[:3]
+        px, py = kin.p_world_hand[:2].tolist()
+        c, s = math.cos(yaw), math.sin(yaw)
+        heading_error = math.atan2(py - y, px - x) - h_angle - yaw
+        heading_error = math.atan2(math.sin(heading_error), math.cos(heading_error))
+        rates = (
+            gain * (px - c * hx + s * hy - x),
+            gain * (py - s * hx - c * hy - y),
+            gain * heading_error,
+        )
+        for i, (rate, joint) in enumerate(zip(rates, self._joint_table, strict=False)):
+            qdot_0[i] = min(max(qdot_0[i] + rate, joint[7]), joint[8])
+
+    def _damped_inverse(self, A: np.ndarray) -> np.ndarray:
+        """``(A + λ² I)⁻¹`` for ``A`` (6, 6) that already holds λ₀² I (step 3), in place."""
+        A_inv = np.linalg.inv(A)
+        sigma_sq = 1.0 / sum(A_inv.diagonal().tolist())  # σ̃² (the trace, without a numpy call)
+        threshold_sq = self._threshold_sq
+        if sigma_sq < threshold_sq:
+            A += (self.params.damping_max**2 * (1.0 - sigma_sq / threshold_sq)) * _EYE6
+            A_inv = np.linalg.inv(A)
+        return A_inv
+
+    def _weighted_dls(
+        self, J: np.ndarray, weight_inv: np.ndarray, qdot_0: np.ndarray, twist: np.ndarray
+    ) -> np.ndarray:
+        """``q̇₀ + J⁺(ẋ − J q̇₀)`` with the damped weighted pseudo-inverse (steps 2 and 3).
+
+        A zero in ``weight_inv`` removes that joint from the task: its ``q̇`` stays ``q̇₀``.
+        """
+        JW = J * weight_inv  # (6, n) J W⁻¹
+        A = JW.dot(J.T)  # (6, 6) J W⁻¹ Jᵀ
+        A += self._damping_eye
+        return qdot_0 + self._damped_inverse(A).dot(twist - J.dot(qdot_0)).dot(JW)
+
+    def _constrained_dls(
+        self,
+        J: np.ndarray,
+        weight_inv: np.ndarray,
+        qdot_0: np.ndarray,
+        twist: np.ndarray,
+        C: np.ndarray,
+        c: np.ndarray,
+    ) -> np.ndarray:
+        """Step 4 with rows: ``C q̇ = c`` first, the task in its null space (module docstring).
+
+        ``C`` (k, n), ``c`` (k,); zeros in ``weight_inv`` hold joints at ``qdot_0``.
+        """
+        CW = C * weight_inv  # (k, n) C W⁻¹
+        M = CW.dot(C.T)  # (k, k)
+        M += _ROW_DAMPING * np.eye(len(c))
+        y = qdot_0 + np.linalg.solve(M, c - C.dot(qdot_0)).dot(CW)  # (n,)
+        JW = J * weight_inv  # (6, n)
+        P = JW - JW.dot(C.T).dot(np.linalg.solve(M, CW))  # (6, n) (N W⁻¹ Jᵀ)ᵀ
+        A = P.dot(J.T)  # (6, 6) J N W⁻¹ Jᵀ
+        A += self._damping_eye
+        return y + self._damped_inverse(A).dot(twist - J.dot(y)).dot(P)
+
+    def _saturate(
+        self,
+        J: np.ndarray,
+        twist: np.ndarray,
+        qdot_0: np.ndarray,
+        qdot: np.ndarray,
+        bounds: np.ndarray,
+        saturated: np.ndarray,
+        rows: Constraint | None,
+        violated: np.ndarray | None,
+    ) -> tuple[np.ndarray, int]:
+        """Step 4: hold violating joints at their bound, enforce violated rows, re-solve.
+
+        ``bounds`` (2, n) are the position bounds on q̇; ``saturated`` (n,) enters as the first
+        violators and is updated in place; ``violated`` (m,) are the first violated rows of
+        ``rows``. Returns q̇ and the number of rows enforced.
+        """
+        lower = bounds[0]
+        upper = bounds[1]
+        weight_inv = self._weight_inv.copy()  # (n,)
+        preset = qdot_0.copy()  # (n,) q̇₀ on free joints, the held value on saturated ones
+        # A held joint takes the bound it crossed, within ±q̇_max (clipping to [lower, upper] then
+        # to ±q̇_max is clipping to this box; a joint outside its range returns at ≤ q̇_max).
+        qdot_max = self.params.qdot_max
+        held = np.minimum(np.maximum(bounds, -qdot_max), qdot_max)  # (2, n)
+        held_min = held[0]
+        held_max = held[1]
+        new = saturated.copy()
+        active = None if violated is None else violated.copy()  # (m,) rows held as equalities
+        # Each pass saturates at least one more joint or row, so the last pass at the latest
+        # breaks.
+        for _ in range(qdot.shape[0] + (0 if active is None else active.shape[0])):
+            np.copyto(preset, np.minimum(np.maximum(qdot, held_min), held_max), where=new)
+            np.copyto(weight_inv, 0.0, where=new)
+            if active is not None and active.any():
+                qdot = self._constrained_dls(
+                    J, weight_inv, preset, twist, rows.G[active], rows.h[active]
+                )
+            else:
+                qdot = self._weighted_dls(J, weight_inv, preset, twist)
+            new = (qdot < lower) | (qdot > upper)
+            new &= ~saturated
+            new_rows = None
+            if active is not None:
+                new_rows = rows.G.dot(qdot) > rows.h + _ROW_TOLERANCE
+                new_rows &= ~active
+            if not np.count_nonzero(new) and (new_rows is None or not new_rows.any()):
+                break
+            saturated |= new
+            if new_rows is not None:
+                active |= new_rows
+        return qdot, 0 if active is None else int(np.count_nonzero(active))

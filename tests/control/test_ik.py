@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pliant.control.ik import IKSolution, WholeBodyIKParams, solve_ik
+from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.kinematics import Kinematics
 from pliant.errors import ParameterError
 from tests.control.serial_chain import (
@@ -60,8 +60,9 @@ def rotation_log(R: np.ndarray) -> np.ndarray:
 def integrate(params, robot, q, twist, duration_s, dt=DT):
     """Euler-integrate the IK's q̇ for a constant twist; returns the final q."""
     q = q.copy()
+    ik = WholeBodyIK(params)
     for _ in range(round(duration_s / dt)):
-        q = q + solve_ik(params, robot.evaluate(q), q, twist, dt).qdot * dt
+        q = q + ik.solve(robot.evaluate(q), q, twist, dt).qdot * dt
     return q
 
 
@@ -105,7 +106,7 @@ def test_chain_jacobian_matches_finite_differences(base, arm):
 def test_tracks_a_feasible_twist(base, offset, twist):
     q = near_comfort(base, offset)
     kin = ROBOT.evaluate(q)
-    sol = solve_ik(PARAMS, kin, q, twist, DT)
+    sol = WholeBodyIK(PARAMS).solve(kin, q, twist, DT)
     assert isinstance(sol, IKSolution)
     assert sol.qdot.shape == (10,) and sol.saturated.shape == (10,)
     assert sol.scale == 1.0 and not sol.saturated.any()
@@ -129,10 +130,10 @@ def test_the_base_takes_the_reach_the_stretched_arm_lacks():
     # Arm stretched forward: alone it cannot move the hand along +x; the base can.
     q = np.concatenate([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
     twist = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
-    whole = solve_ik(PARAMS, ROBOT.evaluate(q), q, twist, DT)
+    whole = WholeBodyIK(PARAMS).solve(ROBOT.evaluate(q), q, twist, DT)
     assert np.linalg.norm(whole.twist_error) < 1e-4
     assert whole.qdot[0] > 0.05
-    arm_only = solve_ik(ARM_PARAMS, ARM.evaluate(q[3:]), q[3:], twist, DT)
+    arm_only = WholeBodyIK(ARM_PARAMS).solve(ARM.evaluate(q[3:]), q[3:], twist, DT)
     assert np.linalg.norm(arm_only.twist_error) > 0.05
 
 
@@ -144,8 +145,8 @@ def test_base_weights_trade_base_motion_for_arm_motion(offset, twist):
         dataclasses.replace(UNLIMITED, joint_weights=[w, w, w] + [1.0] * 7, posture_gain_1_s=0.0)
         for w in (100.0, 0.01)
     )
-    base_heavy = np.linalg.norm(solve_ik(heavy, kin, q, twist, DT).qdot[:3])
-    base_light = np.linalg.norm(solve_ik(light, kin, q, twist, DT).qdot[:3])
+    base_heavy = np.linalg.norm(WholeBodyIK(heavy).solve(kin, q, twist, DT).qdot[:3])
+    base_light = np.linalg.norm(WholeBodyIK(light).solve(kin, q, twist, DT).qdot[:3])
     assert base_heavy <= base_light + 1e-12
 
 
@@ -156,7 +157,7 @@ def test_base_weights_trade_base_motion_for_arm_motion(offset, twist):
 def test_posture_motion_leaves_the_hand_still_and_moves_the_base(base, offset):
     q = near_comfort(base, offset)
     kin = ROBOT.evaluate(q)
-    sol = solve_ik(PARAMS, kin, q, np.zeros(6), DT)
+    sol = WholeBodyIK(PARAMS).solve(kin, q, np.zeros(6), DT)
     # The constant damping λ₀ leaks λ₀²/σ² of the null-space motion into the hand: ≤ 1e-5.
     assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-5 * np.linalg.norm(sol.qdot)
     assert np.linalg.norm(sol.qdot[:3]) > 1e-3
@@ -189,7 +190,7 @@ def test_a_large_posture_error_does_not_slow_the_task():
     q[3] = 2.5  # shoulder yaw 2.5 rad from comfort: k_posture (q_comfort − q) = −2.5 rad/s
     kin = ROBOT.evaluate(q)
     twist = np.array([0.1, 0.05, 0.0, 0.0, 0.0, 0.2])
-    sol = solve_ik(PARAMS, kin, q, twist, DT)
+    sol = WholeBodyIK(PARAMS).solve(kin, q, twist, DT)
     assert sol.scale == 1.0
     assert np.linalg.norm(sol.twist_error) < 1e-6
     assert sol.qdot[3] < 0.0
@@ -202,12 +203,12 @@ def test_joints_inside_the_margin_band_are_pushed_away_in_the_null_space(joint, 
     limit = params.q_lower[joint] if side == "lower" else params.q_upper[joint]
     q[joint] = limit + (0.05 if side == "lower" else -0.05)  # half-way into the 0.1 band
     kin = ROBOT.evaluate(q)
-    sol = solve_ik(params, kin, q, np.zeros(6), DT)
+    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT)
     away = 1.0 if side == "lower" else -1.0
     assert away * sol.qdot[joint] > 0.01
     assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
     # Outside every band and at comfort, the null-space reference is zero.
-    rest = solve_ik(params, ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), DT)
+    rest = WholeBodyIK(params).solve(ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), DT)
     np.testing.assert_allclose(rest.qdot, 0.0, atol=1e-15)
 
 
@@ -234,7 +235,7 @@ arms_near_limits = st.tuples(
 @given(base_poses, arms_near_limits, twists(1.0, 3.0), st.floats(1e-4, 2e-2))
 def test_position_and_velocity_limits_are_never_exceeded(base, arm, twist, dt):
     q = np.concatenate([base, arm])
-    sol = solve_ik(PARAMS, ROBOT.evaluate(q), q, twist, dt)
+    sol = WholeBodyIK(PARAMS).solve(ROBOT.evaluate(q), q, twist, dt)
     assert np.all(np.isfinite(sol.qdot))
     q_next = q + sol.qdot * dt
     assert np.all(q_next[3:] >= ARM_LOWER - 1e-12) and np.all(q_next[3:] <= ARM_UPPER + 1e-12)
@@ -252,15 +253,10 @@ def test_a_joint_at_its_limit_is_held_and_the_others_keep_tracking(joint, side):
     q[joint] = params.q_upper[joint] if side > 0 else params.q_lower[joint]
     kin = ROBOT.evaluate(q)
     twist = side * 0.2 * kin.J_world[:, joint]  # what this joint alone would do, into its limit
-    free = solve_ik(
-        dataclasses.replace(params, q_lower=np.full(10, -10.0), q_upper=np.full(10, 10.0)),
-        kin,
-        q,
-        twist,
-        DT,
-    )
+    unlimited = dataclasses.replace(params, q_lower=np.full(10, -10.0), q_upper=np.full(10, 10.0))
+    free = WholeBodyIK(unlimited).solve(kin, q, twist, DT)
     assert side * free.qdot[joint] > 0.0  # unconstrained, it would cross the limit
-    sol = solve_ik(params, kin, q, twist, DT)
+    sol = WholeBodyIK(params).solve(kin, q, twist, DT)
     assert sol.saturated[joint] and sol.saturated.sum() == 1
     assert sol.qdot[joint] == 0.0
     assert np.linalg.norm(sol.twist_error) < 1e-4 * np.linalg.norm(twist)
@@ -269,7 +265,7 @@ def test_a_joint_at_its_limit_is_held_and_the_others_keep_tracking(joint, side):
 def test_a_joint_outside_its_range_returns_at_most_at_full_speed():
     q = Q_COMFORT.copy()
     q[6] = ARM_UPPER[3] + 0.5  # elbow far above its limit
-    sol = solve_ik(PARAMS, ROBOT.evaluate(q), q, np.zeros(6), DT)
+    sol = WholeBodyIK(PARAMS).solve(ROBOT.evaluate(q), q, np.zeros(6), DT)
     assert sol.saturated[6]
     assert -PARAMS.qdot_max[6] * (1.0 + 1e-12) <= sol.qdot[6] < 0.0
 
@@ -278,8 +274,8 @@ def test_a_joint_outside_its_range_returns_at_most_at_full_speed():
 def test_velocity_limits_scale_the_solution_keeping_its_direction(base, offset, twist):
     q = near_comfort(base, offset)
     kin = ROBOT.evaluate(q)
-    unscaled = solve_ik(UNLIMITED, kin, q, twist, DT)
-    sol = solve_ik(PARAMS, kin, q, twist, DT)
+    unscaled = WholeBodyIK(UNLIMITED).solve(kin, q, twist, DT)
+    sol = WholeBodyIK(PARAMS).solve(kin, q, twist, DT)
     assert not sol.saturated.any() and not unscaled.saturated.any()
     np.testing.assert_allclose(sol.qdot, sol.scale * unscaled.qdot, rtol=1e-12, atol=1e-15)
     ratios = np.abs(sol.qdot) / PARAMS.qdot_max
@@ -299,7 +295,7 @@ def test_a_large_twist_is_slowed_down_not_bent():
     q = Q_COMFORT
     kin = ROBOT.evaluate(q)
     twist = np.array([3.0, -2.0, 1.0, 0.0, 0.0, 0.0])
-    sol = solve_ik(PARAMS, kin, q, twist, DT)
+    sol = WholeBodyIK(PARAMS).solve(kin, q, twist, DT)
     assert sol.scale < 0.2
     achieved = kin.J_world @ sol.qdot
     np.testing.assert_allclose(achieved, sol.scale * twist, atol=1e-5 * np.linalg.norm(twist))
@@ -316,10 +312,10 @@ def test_output_stays_bounded_when_the_arm_stretches():
     for elbow in [-1.0, -0.3, -0.1, -0.03, -0.01, -1e-3, -1e-5, 0.0]:
         q = np.array([0.0, 0.0, 0.0, elbow, 0.0, 0.0, 0.0])
         kin = ARM.evaluate(q)
-        sol = solve_ik(params, kin, q, twist, DT)
+        sol = WholeBodyIK(params).solve(kin, q, twist, DT)
         assert np.all(np.isfinite(sol.qdot))
         speeds.append(np.linalg.norm(sol.qdot))
-        undamped_speeds.append(np.linalg.norm(solve_ik(undamped, kin, q, twist, DT).qdot))
+        undamped_speeds.append(np.linalg.norm(WholeBodyIK(undamped).solve(kin, q, twist, DT).qdot))
     # With damping_max = singular_value_threshold = ε, the gain σ / (σ² + λ²) is at most 1/ε.
     assert params.damping_max == params.singular_value_threshold
     bound = np.linalg.norm(twist) / params.singular_value_threshold
@@ -332,7 +328,7 @@ def test_output_stays_bounded_when_the_arm_stretches():
 def test_stretched_arm_with_velocity_limits_stays_within_them():
     q = np.zeros(7)
     twist = np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.0])
-    sol = solve_ik(ARM_PARAMS, ARM.evaluate(q), q, twist, DT)
+    sol = WholeBodyIK(ARM_PARAMS).solve(ARM.evaluate(q), q, twist, DT)
     assert np.all(np.abs(sol.qdot) <= ARM_PARAMS.qdot_max * (1.0 + 1e-12))
     assert np.all(np.isfinite(sol.twist_error))
 
@@ -392,4 +388,4 @@ def test_params_are_frozen_and_read_only():
 @pytest.mark.parametrize("dt", [0.0, -1e-3, math.nan, math.inf])
 def test_bad_dt_raises(dt):
     with pytest.raises(ValueError, match="dt"):
-        solve_ik(PARAMS, ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), dt)
+        WholeBodyIK(PARAMS).solve(ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), dt)
