@@ -14,6 +14,7 @@ from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.controller import ControllerParams
 from pliant.control.ik import WholeBodyIKParams
 from pliant.control.joint_pd import JointPDParams
+from pliant.control.limits import CollisionAvoidanceParams
 from pliant.control.operator import DirectionSourceParams, OperatorParams
 from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import SupervisorParams
@@ -80,6 +81,7 @@ def controller_params(
             base_speed_max_m_s=BASE_QDOT_MAX[0],
             base_yaw_rate_max_rad_s=BASE_QDOT_MAX[2],
             joint_weights=np.r_[[BASE_WEIGHT] * 3, [1.0] * n_arm],
+            collision=CollisionAvoidanceParams(),
         )
     joint_pd = JointPDParams(
         p_gain=ARM_P_GAIN,

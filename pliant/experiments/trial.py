@@ -29,7 +29,7 @@ from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
-from pliant.sim.robot import ARM_JOINTS, GRASP_SITE, JOINTS, robot_model
+from pliant.sim.robot import ARM_JOINTS, GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS, robot_model
 from pliant.sim.stance import Placement
 from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, World
 
@@ -259,7 +259,7 @@ def run_trial(
     # The controller knows the robot, not the world: kinematics of the robot model alone. The
     # gravity feed-forward comes from the same model at the measured q; with the whole body
     # that is the controller's own kinematics, whose evaluation at q then serves the tick too.
-    robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS)
+    robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS)
     kinematics = (
         MujocoKinematics(robot_model(), GRASP_SITE, ARM_JOINTS) if spec.fixed_base else robot
     )

@@ -7,17 +7,21 @@ simulation's state. Joints not in the selection stay at the model's ``qpos0``.
 
 It runs in the 1 kHz loop, so it keeps the last evaluation: the loop asks for the gravity
 torque (:meth:`MujocoKinematics.gravity_torque`) and the controller for the hand kinematics at
-the same measured ``q``, and one ``mj_kinematics`` serves both.
+the same measured ``q``, and one ``mj_kinematics`` serves both. Given collision pairs, it also
+reports their distances and Jacobians (:meth:`MujocoKinematics.distances`, the
+:class:`~pliant.control.kinematics.CollisionKinematics` protocol) from ``mj_geomDistance`` and
+``mj_jac``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
-from pliant.control.kinematics import HandKinematics
+from pliant.control.kinematics import Distances, HandKinematics
 from pliant.errors import ParameterError
 from pliant.sim.robot import GRASP_SITE, JOINTS
 
@@ -45,6 +49,8 @@ class MujocoKinematics:
         model: a compiled model containing the site and the joints.
         site: name of the site whose frame is the hand frame.
         joints: names of the hinge or slide joints whose positions make up ``q``, in order.
+        collision_pairs: pairs of geom names whose distances :meth:`distances` reports (the
+            robot's self-collision pairs, e.g. :data:`pliant.sim.robot.SELF_COLLISION_PAIRS`).
     """
 
     def __init__(
@@ -52,6 +58,7 @@ class MujocoKinematics:
         model: mujoco.MjModel,
         site: str = GRASP_SITE,
         joints: Sequence[str] = JOINTS,
+        collision_pairs: Sequence[tuple[str, str]] = (),
     ) -> None:
         self._model = model
         self._data = mujoco.MjData(model)
@@ -82,6 +89,19 @@ class MujocoKinematics:
         self._jacp = self._jac[:3]  # C-contiguous halves, as mj_jacSite needs
         self._jacr = self._jac[3:]
         self._qfrc = np.empty(model.nv)  # (nv,) mj_rne output
+        pairs = []
+        for pair in collision_pairs:
+            ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name) for name in pair]
+            if len(pair) != 2 or min(ids) < 0:
+                raise ParameterError(
+                    f"collision_pairs must be pairs of geom names of the model, got {pair!r}"
+                )
+            pairs.append((*ids, *(int(model.geom_bodyid[i]) for i in ids)))
+        self._pairs = tuple(pairs)  # (geom a, geom b, body a, body b)
+        self._pair_names = tuple(tuple(pair) for pair in collision_pairs)
+        self._fromto = np.empty(6)  # mj_geomDistance's nearest points (a, then b)
+        self._jac_a = np.empty((3, model.nv))  # mj_jac outputs
+        self._jac_b = np.empty((3, model.nv))
         self._q_key: bytes | None = None  # q.tobytes() of the last evaluation
         self._last: HandKinematics | None = None
 
@@ -125,6 +145,45 @@ class MujocoKinematics:
         self._last = HandKinematics(p, R, J)
         self._q_key = key
         return self._last
+
+    @property
+    def collision_pairs(self) -> tuple[tuple[str, str], ...]:
+        """The geom-name pairs :meth:`distances` checks."""
+        return self._pair_names
+
+    def distances(self, q: np.ndarray, max_distance_m: float) -> Distances:
+        """The collision pairs closer than ``max_distance_m`` [m] at ``q`` (n,).
+
+        Distances are MuJoCo's signed geom distances (< 0: penetration); each Jacobian row is
+        ``nᵀ (J_p(b) − J_p(a))`` at the two nearest points, ``n`` the unit vector from the
+        nearest point of a to that of b (reversed in penetration, where MuJoCo's segment
+        points the other way), so that ``ḋ = J q̇``. Shares the kinematics of :meth:`evaluate`
+        at the same ``q``.
+        """
+        self.evaluate(q)
+        model, data, fromto = self._model, self._data, self._fromto
+        jac_a, jac_b = self._jac_a, self._jac_b
+        found_d, found_J, found_pairs = [], [], []
+        for index, (geom_a, geom_b, body_a, body_b) in enumerate(self._pairs):
+            distance = mujoco.mj_geomDistance(model, data, geom_a, geom_b, max_distance_m, fromto)
+            if distance >= max_distance_m:
+                continue
+            segment = fromto[3:] - fromto[:3]  # (3,) nearest point of a to that of b
+            length = float(np.sqrt(segment.dot(segment)))
+            if length < 1e-12:  # touching: no direction to move apart along
+                continue
+            normal = segment * (math.copysign(1.0, distance) / length)
+            mujoco.mj_jac(model, data, jac_a, None, fromto[:3], body_a)
+            mujoco.mj_jac(model, data, jac_b, None, fromto[3:], body_b)
+            row = normal.dot(jac_b - jac_a)  # (nv,)
+            found_d.append(distance)
+            found_J.append(row if self._all_dofs else row[self._dof_index])
+            found_pairs.append(self._pair_names[index])
+        return Distances(
+            np.array(found_d, dtype=float),
+            np.array(found_J, dtype=float).reshape(len(found_d), self._n),
+            tuple(found_pairs),
+        )
 
     def gravity_torque(self, q: np.ndarray) -> np.ndarray:
         """Generalised gravity force on each joint of ``q`` at rest at ``q`` (n,) [N·m or N].

@@ -40,6 +40,24 @@ UPPER_ARM_BODY = "link3"  # the first arm body past the shoulder, with the upper
 GRIPPER_BODY = "gripper"  # the tool side of the F/T sensor
 GRASP_SITE = "grasp"  # x: approach, y: finger closing direction, z: along the grasped bar
 FT_SITE = "ft_sensor"  # at the mounting flange, same orientation as the grasp site
+FLOOR_GEOM = "floor"  # of scene.xml
+
+_BODY_GEOMS = ("chassis", "torso")
+_HAND_GEOMS = ("wrist", "ft_body", "palm", "finger_left", "finger_right")
+SELF_COLLISION_PAIRS: tuple[tuple[str, str], ...] = (
+    tuple(
+        (arm, body)
+        for arm in ("upper_arm", "elbow", "forearm", *_HAND_GEOMS)
+        for body in _BODY_GEOMS
+    )
+    + tuple((hand, upper) for hand in _HAND_GEOMS for upper in ("shoulder", "upper_arm"))
+    + tuple((part, FLOOR_GEOM) for part in ("elbow", *_HAND_GEOMS))
+)
+"""Collision-geom pairs the controller keeps apart (:class:`pliant.control.limits.
+CollisionAvoidanceParams`): arm and hand against the base and torso, the hand against the
+shoulder and upper arm, elbow and hand against the floor. Pairs that touch by construction
+(a link and its parent) are left out, as MuJoCo's contact filter leaves them out."""
+
 FT_FORCE_SENSOR = "ft_force"
 FT_TORQUE_SENSOR = "ft_torque"
 
