@@ -19,13 +19,18 @@ from pliant.control.operator import DirectionSourceParams, OperatorParams
 from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.control.wrench import WrenchConditioningParams
-from pliant.sim.robot import Q_ARM_READY, RobotIndices, tool_conditioning
+from pliant.sim.robot import Q_READY, RobotIndices, tool_conditioning
 
-ARM_P_GAIN = (1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0)  # [N·m/rad]
-ARM_D_GAIN = (30.0, 30.0, 15.0, 15.0, 1.0, 1.0, 1.0)  # [N·m·s/rad]
-ARM_QDOT_MAX = 1.5  # [rad/s]
+# The manipulator's joint loop: the torso lift [N/m, N·s/m], then the arm [N·m/rad, N·m·s/rad].
+# The lift's 2·10⁴ N/m against its ~25 kg (torso, arm, screw) is a 4.5 Hz loop, below the arm's.
+MANIPULATOR_P_GAIN = (20000.0, 1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0)
+MANIPULATOR_D_GAIN = (1500.0, 30.0, 30.0, 15.0, 15.0, 1.0, 1.0, 1.0)
+MANIPULATOR_QDOT_MAX = (0.15, *(1.5,) * 7)  # lift [m/s], arm [rad/s]
+LIFT_WEIGHT = 5.0  # the lift costs 5× an arm joint: it moves when the arm alone cannot reach
 BASE_QDOT_MAX = (0.5, 0.5, 1.0)  # (ẋ, ẏ) [m/s], ψ̇ [rad/s]
-BASE_WEIGHT = 3.0  # base joints cost 3× arm joints in the weighted least squares
+BASE_WEIGHT = 20.0  # base joints cost 20× arm joints: the base follows its law, the arm the task
+HAND_IN_BASE_M = (0.68, 0.0)  # the hand in the base frame in Q_READY: where the base keeps it
+BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d / k_b (1–5 cm)
 
 
 def controller_params(
@@ -35,6 +40,7 @@ def controller_params(
     project: bool = True,
     supervisor: SupervisorParams | None = None,
     fixed_base: bool = False,
+    q_comfort_arm: np.ndarray | None = None,
 ) -> ControllerParams:
     """The controller of every trial, bound to the simulated robot in ``model``.
 
@@ -47,6 +53,7 @@ def controller_params(
         fixed_base: control the arm alone (7 joints, the base stays put), as in Fig. 5.
     """
     robot = RobotIndices.from_model(model)
+    comfort = Q_READY if q_comfort_arm is None else q_comfort_arm
     mass, com, grasp = tool_conditioning(model)
     operator = OperatorParams(
         v_d_m_s=v_d_m_s,
@@ -63,30 +70,33 @@ def controller_params(
             torque_deadband_nm=0.05,
         ),
     )
-    n_arm = len(ARM_P_GAIN)
+    weights = np.r_[LIFT_WEIGHT, [1.0] * (len(MANIPULATOR_P_GAIN) - 1)]  # (8,)
     if fixed_base:
         ik = WholeBodyIKParams(
             q_lower=robot.q_lower[3:],
             q_upper=robot.q_upper[3:],
-            qdot_max=ARM_QDOT_MAX,
-            q_comfort_arm=Q_ARM_READY,
+            qdot_max=MANIPULATOR_QDOT_MAX,
+            q_comfort_arm=comfort,
             n_base=0,
+            joint_weights=weights,
         )
     else:
         ik = WholeBodyIKParams(
             q_lower=robot.q_lower,
             q_upper=robot.q_upper,
-            qdot_max=np.r_[BASE_QDOT_MAX, [ARM_QDOT_MAX] * n_arm],
-            q_comfort_arm=Q_ARM_READY,
+            qdot_max=np.r_[BASE_QDOT_MAX, MANIPULATOR_QDOT_MAX],
+            q_comfort_arm=comfort,
             base_speed_max_m_s=BASE_QDOT_MAX[0],
             base_yaw_rate_max_rad_s=BASE_QDOT_MAX[2],
-            joint_weights=np.r_[[BASE_WEIGHT] * 3, [1.0] * n_arm],
+            joint_weights=np.r_[[BASE_WEIGHT] * 3, weights],
+            hand_in_base_m=HAND_IN_BASE_M,
+            base_follow_gain_1_s=BASE_FOLLOW_GAIN_1_S,
             collision=CollisionAvoidanceParams(),
         )
     joint_pd = JointPDParams(
-        p_gain=ARM_P_GAIN,
-        d_gain=ARM_D_GAIN,
-        torque_max=robot.arm_torque_limit,
+        p_gain=MANIPULATOR_P_GAIN,
+        d_gain=MANIPULATOR_D_GAIN,
+        torque_max=robot.manipulator_force_limit,
         velocity_cutoff_hz=20.0,
     )
     return ControllerParams(

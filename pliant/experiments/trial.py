@@ -29,7 +29,13 @@ from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
-from pliant.sim.robot import ARM_JOINTS, GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS, robot_model
+from pliant.sim.robot import (
+    GRASP_SITE,
+    JOINTS,
+    MANIPULATOR_JOINTS,
+    SELF_COLLISION_PAIRS,
+    robot_model,
+)
 from pliant.sim.stance import Placement
 from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, World
 
@@ -254,6 +260,7 @@ def run_trial(
         project=bool(spec.project),
         supervisor=SupervisorParams(),
         fixed_base=spec.fixed_base,
+        q_comfort_arm=world.q_start[N_BASE:],
     )
     first = N_BASE if spec.fixed_base else 0  # the controller's q is q[first:]
     # The controller knows the robot, not the world: kinematics of the robot model alone. The
@@ -261,7 +268,9 @@ def run_trial(
     # that is the controller's own kinematics, whose evaluation at q then serves the tick too.
     robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS)
     kinematics = (
-        MujocoKinematics(robot_model(), GRASP_SITE, ARM_JOINTS) if spec.fixed_base else robot
+        MujocoKinematics(robot_model(), GRASP_SITE, MANIPULATOR_JOINTS)
+        if spec.fixed_base
+        else robot
     )
     controller = WholeBodyController(params, kinematics)
     m = world.measure()

@@ -9,6 +9,7 @@ good when the wrench exceeds a threshold.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -30,6 +31,11 @@ class GraspParams:
         rot_damping_nm_s_rad: rotational damping [N·m·s/rad], >= 0.
         release_force_n: the grasp is lost when its force exceeds this [N], > 0.
         release_torque_nm: the grasp is lost when its moment exceeds this [N·m], > 0.
+        bar_slip_torque_nm: the spring's moment about the bar (the handle's z axis) at which
+            the bar turns in the fingers [N·m], > 0, or None for no slip. Default 0.5 N·m:
+            about μ F r of a 100 N pinch with rubber (μ ≈ 1) on a 12 mm bar. Two fingers hold
+            a round bar firmly across, and along it by friction, but only by friction about
+            it, as a hand lets an oven-door handle roll.
     """
 
     stiffness_n_m: float = 1.0e4
@@ -38,6 +44,7 @@ class GraspParams:
     rot_damping_nm_s_rad: float = 0.3
     release_force_n: float = 100.0
     release_torque_nm: float = 15.0
+    bar_slip_torque_nm: float | None = 0.5
 
     def __post_init__(self) -> None:
         for name in (
@@ -49,6 +56,9 @@ class GraspParams:
             object.__setattr__(self, name, checks.positive(name, getattr(self, name)))
         for name in ("damping_n_s_m", "rot_damping_nm_s_rad"):
             object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
+        if self.bar_slip_torque_nm is not None:
+            slip = checks.positive("bar_slip_torque_nm", self.bar_slip_torque_nm)
+            object.__setattr__(self, "bar_slip_torque_nm", slip)
 
 
 class GraspSpring:
@@ -84,6 +94,13 @@ class GraspSpring:
         self._quat_grasp = np.empty(4)
         self._quat_handle = np.empty(4)
         self._rot_local = np.empty(3)
+        slip = params.bar_slip_torque_nm
+        self._slip_limit_rad = None if slip is None else slip / params.rot_stiffness_nm_rad
+        self.reset()
+
+    def reset(self) -> None:
+        """The bar back at its grasped angle (no slip accumulated)."""
+        self.slip_rad = 0.0  # how far the bar has turned in the fingers, about the bar [rad]
 
     def wrench(
         self, hx: float, hy: float, hz: float
@@ -93,9 +110,12 @@ class GraspSpring:
 
         ``f = k (p_handle − p_grasp) + c (v_handle − v_grasp)``, ``m = k_r r + c_r (ω_handle −
         ω_grasp)`` with ``r`` the rotation vector from the grasp frame to the handle frame, in
-        world coordinates. Python floats for the 3-vector arithmetic (several times cheaper
-        than numpy calls on 3-vectors, every physics step), MuJoCo's C helpers for the site
-        velocities and the rotation error.
+        world coordinates, less the bar's slip about the bar axis (the grasp frame's z): when
+        ``k_r`` times the rest of that component would exceed ``bar_slip_torque_nm`` the bar
+        turns in the fingers (:attr:`slip_rad` grows) and the spring holds it at that torque.
+        Python floats for the 3-vector arithmetic (several times cheaper than numpy calls on
+        3-vectors, every physics step), MuJoCo's C helpers for the site velocities and the
+        rotation error.
         """
         g, model, data = self.params, self._model, self._data
         mujoco.mj_objectVelocity(model, data, _SITE, self._grasp_site, self._v_grasp, 0)
@@ -110,6 +130,17 @@ class GraspSpring:
         # The rotation error in world coordinates: R_world_grasp · rot_local.
         r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._R_grasp.tolist()
         lx, ly, lz = self._rot_local.tolist()
+        limit = self._slip_limit_rad
+        if limit is not None:  # Coulomb slip of the bar about its axis, z of the grasp frame
+            about = lz - self.slip_rad
+            about = math.atan2(math.sin(about), math.cos(about))
+            if about > limit:
+                self.slip_rad += about - limit
+                about = limit
+            elif about < -limit:
+                self.slip_rad += about + limit
+                about = -limit
+            lz = about
         rx = r0 * lx + r1 * ly + r2 * lz
         ry = r3 * lx + r4 * ly + r5 * lz
         rz = r6 * lx + r7 * ly + r8 * lz

@@ -1,9 +1,11 @@
 """The pliant mobile manipulator in MuJoCo: names, loading and index bookkeeping.
 
 The model (``assets/robot/robot.xml``, wrapped by ``scene.xml``) is an omnidirectional base with
-a torso and a human-scale, torque-controlled 7-DoF right arm with a six-axis F/T sensor and a
-two-finger gripper, after the platform of Sec. III-A. Its configuration follows
-``docs/conventions.md``: ``q = (x, y, yaw, arm_1, ..., arm_7)``.
+a torso on a lift and a human-scale, torque-controlled 7-DoF right arm with a six-axis F/T sensor
+and a two-finger gripper, after the platform of Sec. III-A (the lift is ours: most mobile
+manipulators have one, and a handle near the floor needs it). Its configuration follows
+``docs/conventions.md``: ``q = (x, y, yaw, lift, arm_1, ..., arm_7)``; the "manipulator" is the
+torque-controlled part, lift and arm, the "base" the velocity-commanded one.
 
 F/T sign convention (measured in ``tests/sim/test_robot.py``): the ``ft_force`` and
 ``ft_torque`` sensors report the wrench that the arm side (``link7``) exerts on the ``gripper``
@@ -28,11 +30,16 @@ ROBOT_XML = ASSET_DIR / "robot.xml"  # the robot alone (also loadable by pinocch
 SCENE_XML = ASSET_DIR / "scene.xml"  # robot + floor, light, timestep 1 ms, implicitfast
 
 BASE_JOINTS: tuple[str, ...] = ("base_x", "base_y", "base_yaw")
+LIFT_JOINT = "torso_lift"
 ARM_JOINTS: tuple[str, ...] = tuple(f"arm_{i}" for i in range(1, 8))
-JOINTS: tuple[str, ...] = BASE_JOINTS + ARM_JOINTS  # the order of q
+MANIPULATOR_JOINTS: tuple[str, ...] = (LIFT_JOINT, *ARM_JOINTS)  # torque (force) controlled
+JOINTS: tuple[str, ...] = BASE_JOINTS + MANIPULATOR_JOINTS  # the order of q
 
 BASE_ACTUATORS: tuple[str, ...] = ("base_x_vel", "base_y_vel", "base_yaw_vel")  # take velocities
-ARM_ACTUATORS: tuple[str, ...] = tuple(f"arm_{i}_motor" for i in range(1, 8))  # torque, gear 1
+MANIPULATOR_ACTUATORS: tuple[str, ...] = (
+    "torso_lift_motor",
+    *(f"arm_{i}_motor" for i in range(1, 8)),
+)  # force [N] for the lift, torque [N m] for the arm, gear 1
 
 BASE_BODY = "base"
 TORSO_BODY = "torso"
@@ -42,7 +49,7 @@ GRASP_SITE = "grasp"  # x: approach, y: finger closing direction, z: along the g
 FT_SITE = "ft_sensor"  # at the mounting flange, same orientation as the grasp site
 FLOOR_GEOM = "floor"  # of scene.xml
 
-_BODY_GEOMS = ("chassis", "torso")
+_BODY_GEOMS = ("chassis", "column", "torso")
 _HAND_GEOMS = ("wrist", "ft_body", "palm", "finger_left", "finger_right")
 SELF_COLLISION_PAIRS: tuple[tuple[str, str], ...] = (
     tuple(
@@ -62,10 +69,10 @@ FT_FORCE_SENSOR = "ft_force"
 FT_TORQUE_SENSOR = "ft_torque"
 
 
-# Comfortable arm posture [rad]: elbow bent and down, hand 0.68 m in front of the base centre on
-# its centre line, 0.90 m above the floor, approaching along +x with the grasp z axis vertical
-# (a vertical bar). At least 0.3 rad from every joint limit.
-Q_ARM_READY: np.ndarray = checks.frozen([-1.392, 0.188, -0.28, 1.835, -0.26, -0.215, -0.498])
+# Comfortable manipulator posture (lift [m], arm [rad]): lift at 0, elbow bent and down, hand
+# 0.68 m in front of the base centre on its centre line, 0.90 m above the floor, approaching along
+# +x with the grasp z axis vertical (a vertical bar). At least 0.3 rad from every arm limit.
+Q_READY: np.ndarray = checks.frozen([0.0, -1.392, 0.188, -0.28, 1.835, -0.26, -0.215, -0.498])
 
 
 def load_robot_spec() -> mujoco.MjSpec:
@@ -94,16 +101,16 @@ class RobotIndices:
     """Where the robot lives in a compiled model that may also hold other bodies and joints.
 
     Arrays are read-only and ordered like :data:`JOINTS` (n = 10), :data:`BASE_ACTUATORS` (3)
-    or :data:`ARM_ACTUATORS` (7).
+    or :data:`MANIPULATOR_ACTUATORS` (8).
     """
 
-    qpos_adr: np.ndarray  # (10,) addresses in data.qpos of the joints of q
-    dof_adr: np.ndarray  # (10,) addresses in data.qvel / qfrc_* of the same joints
+    qpos_adr: np.ndarray  # (11,) addresses in data.qpos of the joints of q
+    dof_adr: np.ndarray  # (11,) addresses in data.qvel / qfrc_* of the same joints
     base_actuator_ids: np.ndarray  # (3,) indices in data.ctrl of the base velocity servos
-    arm_actuator_ids: np.ndarray  # (7,) indices in data.ctrl of the arm torque motors
-    q_lower: np.ndarray  # (10,) lower joint limits [m, rad]; -inf for the base
-    q_upper: np.ndarray  # (10,) upper joint limits [m, rad]; +inf for the base
-    arm_torque_limit: np.ndarray  # (7,) symmetric torque limits of the arm motors [N m]
+    manipulator_actuator_ids: np.ndarray  # (8,) indices in data.ctrl of the lift and arm motors
+    q_lower: np.ndarray  # (11,) lower joint limits [m, rad]; -inf for the base
+    q_upper: np.ndarray  # (11,) upper joint limits [m, rad]; +inf for the base
+    manipulator_force_limit: np.ndarray  # (8,) limits of the lift [N] and arm [N m] motors
     base_velocity_limit: np.ndarray  # (3,) limits of (ẋ, ẏ) [m/s] and ψ̇ [rad/s]
     grasp_site_id: int
     ft_site_id: int
@@ -116,9 +123,9 @@ class RobotIndices:
         """Look the robot's names up in ``model``; raises ParameterError if one is missing."""
         joint_ids = [_id(model, mujoco.mjtObj.mjOBJ_JOINT, name) for name in JOINTS]
         base_ids = [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in BASE_ACTUATORS]
-        arm_ids = [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in ARM_ACTUATORS]
+        arm_ids = [_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in MANIPULATOR_ACTUATORS]
         limited = model.jnt_limited[joint_ids].astype(bool)
-        ranges = model.jnt_range[joint_ids]  # (10, 2)
+        ranges = model.jnt_range[joint_ids]  # (11, 2)
         lower = np.where(limited, ranges[:, 0], -np.inf)
         upper = np.where(limited, ranges[:, 1], np.inf)
         gear = model.actuator_gear[:, 0]
@@ -129,10 +136,10 @@ class RobotIndices:
             qpos_adr=checks.frozen(model.jnt_qposadr[joint_ids], dtype=np.intp),
             dof_adr=checks.frozen(model.jnt_dofadr[joint_ids], dtype=np.intp),
             base_actuator_ids=checks.frozen(base_ids, dtype=np.intp),
-            arm_actuator_ids=checks.frozen(arm_ids, dtype=np.intp),
+            manipulator_actuator_ids=checks.frozen(arm_ids, dtype=np.intp),
             q_lower=checks.frozen(lower),
             q_upper=checks.frozen(upper),
-            arm_torque_limit=checks.frozen(ctrl_max[arm_ids] * gear[arm_ids]),
+            manipulator_force_limit=checks.frozen(ctrl_max[arm_ids] * gear[arm_ids]),
             base_velocity_limit=checks.frozen(ctrl_max[base_ids]),
             grasp_site_id=_id(model, mujoco.mjtObj.mjOBJ_SITE, GRASP_SITE),
             ft_site_id=_id(model, mujoco.mjtObj.mjOBJ_SITE, FT_SITE),

@@ -17,14 +17,14 @@ import numpy as np
 from pliant.control import checks
 from pliant.errors import PliantError
 from pliant.sim.kinematics import MujocoKinematics
-from pliant.sim.robot import GRASP_SITE, JOINTS, Q_ARM_READY, RobotIndices
+from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices
 
 N_BASE = 3
-N_ARM = len(JOINTS) - N_BASE
+N_ARM = len(JOINTS) - N_BASE  # the manipulator: lift and arm
 
 NOMINAL_REACH_M = 0.76
 """Distance from the base centre to the handle, along the approach, of a nominal placement [m]:
-that of the hand in the ready posture :data:`pliant.sim.robot.Q_ARM_READY`."""
+that of the hand in the ready posture :data:`pliant.sim.robot.Q_READY`."""
 
 PLACEMENT_MARGIN_RAD = 0.05
 """Joint-limit margin kept by the set-up pose [rad]."""
@@ -72,7 +72,7 @@ def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 def stance(model: mujoco.MjModel, handle_site: int, placement: Placement) -> np.ndarray:
-    """Base pose from the placement, arm posed on the handle by IK; returns q (10,).
+    """Base pose from the placement, arm posed on the handle by IK; returns q (11,).
 
     The nominal stance faces the handle's approach axis and is found by whole-body IK with
     the base heading fixed: base (x, y) and arm move so that the hand is on the handle with
@@ -104,9 +104,9 @@ def stance(model: mujoco.MjModel, handle_site: int, placement: Placement) -> np.
     )
     kinematics = MujocoKinematics(model, GRASP_SITE, JOINTS)
     target = (p_handle, R_handle)
-    q = np.r_[p_handle[:2] - NOMINAL_REACH_M * heading, yaw0, Q_ARM_READY]
+    q = np.r_[p_handle[:2] - NOMINAL_REACH_M * heading, yaw0, Q_READY]
     whole_body = np.r_[True, True, False, [True] * N_ARM]
-    q, residual = pose_hand(kinematics, q, target, whole_body, limits, pull_to=Q_ARM_READY)
+    q, residual = pose_hand(kinematics, q, target, whole_body, limits, pull_to=Q_READY)
     if residual[0] > 1e-3:
         raise PlacementError(f"no nominal stance reaches the handle at {p_handle.round(3)}")
     q[:2] += placement.forward_m * heading + placement.lateral_m * left
@@ -145,20 +145,20 @@ def pose_hand(
 
     Args:
         kinematics: the hand of the world's model.
-        q: initial configuration (10,).
+        q: initial configuration (11,).
         target: the hand pose to reach, (p (3,) [m], R (3, 3)).
-        free: (10,) bool, the joints the IK may move.
-        limits: the arm's (lower (7,), upper (7,)) bounds [rad].
-        pull_to: the arm posture of the null-space pull (7,), or None.
+        free: (11,) bool, the joints the IK may move.
+        limits: the manipulator's (lower (8,), upper (8,)) bounds [m, rad].
+        pull_to: the manipulator posture of the null-space pull (8,), or None.
         iterations: the IK's iterations.
 
     Returns:
-        q (10,) and the residual (position [m], orientation [rad]).
+        q (11,) and the residual (position [m], orientation [rad]).
     """
     p_target, R_target = target
     lower, upper = limits
     arm_goal = 0.5 * (lower + upper) if pull_to is None else pull_to
-    free_arm = free[N_BASE:]  # (7,) a joint that is not free is never moved, even by the clip
+    free_arm = free[N_BASE:]  # (8,) a joint that is not free is never moved, even by the clip
     q = q.copy()
     for iteration in range(iterations):
         hand = kinematics.evaluate(q)

@@ -56,7 +56,7 @@ from pliant.sim.sensors import (
 from pliant.sim.stance import Placement, stance
 
 N_BASE = 3
-N_ARM = len(JOINTS) - N_BASE
+N_ARM = len(JOINTS) - N_BASE  # the manipulator: lift and arm
 
 ENCODER_GEAR_RATIO = 100.0
 """Motor revolutions per joint revolution seen by the encoders. The paper's arm reads 4096-count
@@ -65,6 +65,9 @@ on the motor, so one count is 2π/(4096·100) rad at the joint. ``encoder_gear_r
 joint-side encoders instead (one count = 2π/4096 rad, 0.9 mm at the hand); see
 ``docs/controller.md`` for what that does to the direction estimate."""
 
+LIFT_RESOLUTION_M = 1e-5
+"""Resolution of the torso lift's encoder [m] (a ball-screw motor encoder)."""
+
 BASE_LINEAR_RESOLUTION_M = 1e-5
 """Resolution of the base odometry in x and y [m] (wheel encoders through the kinematics)."""
 
@@ -72,8 +75,8 @@ BASE_LINEAR_RESOLUTION_M = 1e-5
 class Measurement(NamedTuple):
     """What the controller may read in one tick."""
 
-    q: np.ndarray  # (10,) quantised joint positions (x, y, yaw, arm) [m, rad]
-    qdot: np.ndarray  # (10,) finite-difference joint velocities [m/s, rad/s]
+    q: np.ndarray  # (11,) quantised joint positions (x, y, yaw, lift, arm) [m, rad]
+    qdot: np.ndarray  # (11,) finite-difference joint velocities [m/s, rad/s]
     wrench_sensor: np.ndarray  # (6,) raw F/T reading, sensor frame, docs/conventions.md sign
 
 
@@ -84,7 +87,7 @@ class GroundTruth(NamedTuple):
     wrench_world: np.ndarray  # (6,) grasp wrench on the hand (f, m at the grasp point), world
     grasp_held: bool
     collisions: tuple[tuple[str, str], ...]  # geom pairs in contact, robot vs anything but grasp
-    q: np.ndarray  # (10,) exact robot configuration
+    q: np.ndarray  # (11,) exact robot configuration
 
 
 SELF_CLEARANCE_CAP_M = 0.10
@@ -100,8 +103,8 @@ class _Views:
 
     def __init__(self, data: mujoco.MjData, world: World) -> None:
         robot = world.robot
-        self.qpos_robot = data.qpos[contiguous_index(robot.qpos_adr)]  # (10,) q of the robot
-        self.ctrl_arm = contiguous_index(robot.arm_actuator_ids)  # index of the arm motors in ctrl
+        self.qpos_robot = data.qpos[contiguous_index(robot.qpos_adr)]  # (11,) q of the robot
+        self.ctrl_arm = contiguous_index(robot.manipulator_actuator_ids)  # lift and arm motors
         self.ctrl_base = contiguous_index(robot.base_actuator_ids)  # ... of the base servos
         force, torque = robot.ft_force_adr, robot.ft_torque_adr
         self.ft = contiguous_index([force, force + 1, force + 2, torque, torque + 1, torque + 2])
@@ -188,7 +191,8 @@ class World:
         # The robot's own model, as a real robot's controller holds it (gravity feed-forward).
         self._robot_kinematics = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS)
         gear = checks.real("encoder_gear_ratio", encoder_gear_ratio, 1.0, 1e4)
-        resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, [REVOLUTE_RESOLUTION_RAD / gear] * 8]
+        joint = REVOLUTE_RESOLUTION_RAD / gear
+        resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, joint, LIFT_RESOLUTION_M, [joint] * 7]
         self.encoders = Encoders(resolution)
         self.q_start = stance(self.model, self._handle_site, self.placement)
         self.reset()
@@ -224,10 +228,11 @@ class World:
         self.data.act[self._base_act] = self.q_start[:N_BASE]
         # At rest means in equilibrium: the motors already hold the arm's weight, so the first
         # F/T reading (the one a controller tares with) is that of a robot at rest.
-        self.data.ctrl[self.robot.arm_actuator_ids] = self.gravity_torque(self.q_start)
+        self.data.ctrl[self.robot.manipulator_actuator_ids] = self.gravity_torque(self.q_start)
         self.latch.update(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self.grasp_held = True
+        self._spring.reset()
         self._grasp_wrench = np.zeros(6)
         self.handle_push_n = np.zeros(3)
         self._ft = ForceTorqueSensor(self.noise, self.seed)
@@ -250,15 +255,15 @@ class World:
 
     @property
     def robot_qpos(self) -> np.ndarray:
-        """Ground truth: the robot's exact configuration q (10,), a live view into
+        """Ground truth: the robot's exact configuration q (11,), a live view into
         ``data.qpos`` (do not write it); for evaluation only, cheaper than :meth:`truth`."""
         return self._views.qpos_robot
 
     def gravity_torque(self, q: np.ndarray) -> np.ndarray:
-        """Arm torques that hold the robot's own weight at configuration ``q`` (10,) [N·m].
+        """Lift force [N] and arm torques [N·m] that hold the robot's weight at ``q`` (11,).
 
         Computed on the robot's own model (not the world's), as a real robot's controller
-        would from its measured joint angles; shape (7,).
+        would from its measured joint angles; shape (8,).
         """
         return self._robot_kinematics.gravity_torque(q)[N_BASE:]
 
@@ -266,7 +271,8 @@ class World:
         """Advance one control period.
 
         Args:
-            tau_arm: arm motor torques, shape (7,) [N·m] (clipped by the motors' limits).
+            tau_arm: lift force and arm torques, shape (8,) [N, N·m] (clipped by the motors'
+                limits).
             qdot_base: base velocity command (ẋ, ẏ, ψ̇) in the world frame, shape (3,)
                 [m/s, rad/s] (clipped by the base's limits).
         """

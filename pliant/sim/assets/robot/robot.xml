@@ -6,16 +6,18 @@
   Frames. World z is up; the robot stands at the origin facing +x. Every body frame is aligned
   with the world at q = 0, where the arm points straight forward (+x) at shoulder height.
 
-  Joints (q = (x, y, yaw, q_arm), docs/conventions.md):
+  Joints (q = (x, y, yaw, lift, q_arm), docs/conventions.md):
     base_x, base_y  slides along world x and y, unbounded      velocity-command servos, 0.5 m/s
     base_yaw        hinge about world z, unbounded             velocity-command servo, 1.0 rad/s
+    torso_lift      slide along z: lowers or raises the torso  [-0.34, 0.15] m   600 N
+                    and the arm (shoulder 0.71-1.20 m high), as the lifts of PR2, TIAGo, Fetch
     arm_1  shoulder pitch   +: raises the arm                  [-1.7, 1.6] rad   80 N m
     arm_2  shoulder yaw     +: swings the arm inwards (+y)     [-1.4, 1.0] rad   80 N m
     arm_3  upper-arm roll   about the upper arm                [-2.0, 2.0] rad   60 N m
     arm_4  elbow            +: flexes (0 = straight arm)       [ 0.0, 2.4] rad   50 N m
     arm_5  forearm roll     about the forearm                  [-2.4, 2.4] rad   15 N m
-    arm_6  wrist yaw        +: turns the hand to +y            [-1.4, 1.4] rad   15 N m
-    arm_7  wrist pitch      +: raises the hand                 [-0.8, 0.8] rad   15 N m
+    arm_6  wrist yaw        +: turns the hand to +y            [-2.0, 2.0] rad   15 N m
+    arm_7  wrist pitch      +: raises the hand                 [-1.4, 1.4] rad   15 N m
   The axes of arm_1..arm_3 meet at the shoulder centre, those of arm_5..arm_7 at the wrist
   centre (spherical wrist). Upper arm and forearm are 0.30 m long.
 
@@ -33,8 +35,8 @@
 
   Collisions. Collision geoms (class `collision`, group 3) keep MuJoCo's default
   contype = conaffinity = 1, so they touch the furniture, the floor, the base/torso and every
-  non-adjacent link. MuJoCo never tests a body against its parent, and `base`/`torso` are one
-  rigid body, which covers all pairs that overlap by construction; the remaining shoulder and
+  non-adjacent link. MuJoCo never tests a body against its parent, and the torso slides over the
+  column of the base (its parent), which covers all pairs that overlap by construction; the remaining shoulder and
   wrist geoms are spheres centred on the joint centres, clear of the next-but-one link, so no
   <exclude> is needed. Visual geoms (class `visual`, group 2) never collide. The chassis floats
   3 cm above the floor (the wheels are visual only); the base is driven through its joints.
@@ -72,6 +74,12 @@
         <joint type="hinge" damping="5"/>
         <intvelocity kp="20000" kv="1000" actrange="-1000 1000" ctrlrange="-1 1"
                      forcerange="-300 300"/>
+      </default>
+
+      <!-- Torso lift: a ball-screw column; armature = reflected inertia of the screw [kg]. -->
+      <default class="lift">
+        <joint type="slide" damping="100" armature="5"/>
+        <motor ctrlrange="-600 600"/>
       </default>
 
       <!-- Arm: harmonic-drive-like joints; armature = reflected rotor inertia [kg m^2]. -->
@@ -122,12 +130,19 @@
       <geom class="visual" type="cylinder" size="0.05"
         fromto="-0.2 -0.225 0.05 -0.2 -0.255 0.05" material="rubber"/>
 
-      <!-- Torso column 0.22 x 0.34 m up to 1.20 m; front face at x = 0.10 m. -->
+      <!-- Lift column 0.18 x 0.30 m, fixed on the chassis, from its top to 0.80 m. -->
+      <geom name="column" class="collision" type="box" size="0.09 0.15 0.225" pos="-0.01 0 0.575"/>
+      <geom class="visual" type="box" size="0.09 0.15 0.225" pos="-0.01 0 0.575"
+        material="drive"/>
+
+      <!-- Torso 0.22 x 0.34 m from 0.75 m up to 1.20 m (at lift 0), sliding over the column;
+           front face at x = 0.10 m. -->
       <body name="torso">
-        <inertial pos="-0.01 0 0.785" mass="12" diaginertia="0.80 0.74 0.16"/>
-        <geom name="torso" class="collision" type="box" size="0.11 0.17 0.415"
-          pos="-0.01 0 0.785"/>
-        <geom class="visual" type="box" size="0.11 0.17 0.415" pos="-0.01 0 0.785"
+        <joint name="torso_lift" class="lift" axis="0 0 1" range="-0.34 0.15"/>
+        <inertial pos="-0.01 0 0.975" mass="12" diaginertia="0.30 0.24 0.16"/>
+        <geom name="torso" class="collision" type="box" size="0.11 0.17 0.225"
+          pos="-0.01 0 0.975"/>
+        <geom class="visual" type="box" size="0.11 0.17 0.225" pos="-0.01 0 0.975"
           material="torso"/>
         <!-- Bracket carrying the right shoulder in front of the torso. -->
         <geom class="visual" type="box" size="0.02 0.04 0.04" pos="0.12 -0.12 1.05"
@@ -171,13 +186,13 @@
 
                   <!-- Wrist centre, 0.30 m from the elbow centre. -->
                   <body name="link6" pos="0.3 0 0">
-                    <joint name="arm_6" class="wrist" axis="0 0 1" range="-1.4 1.4"/>
+                    <joint name="arm_6" class="wrist" axis="0 0 1" range="-2.0 2.0"/>
                     <inertial pos="0 0 0" mass="0.35" diaginertia="0.0003 0.0003 0.0003"/>
                     <geom name="wrist" class="collision" type="sphere" size="0.045"/>
                     <geom class="visual" type="sphere" size="0.045" material="drive"/>
 
                     <body name="link7">
-                      <joint name="arm_7" class="wrist" axis="0 -1 0" range="-0.8 0.8"/>
+                      <joint name="arm_7" class="wrist" axis="0 -1 0" range="-1.4 1.4"/>
                       <inertial pos="0.04 0 0" mass="0.2" diaginertia="0.0001 0.0001 0.0001"/>
                       <geom class="visual" type="cylinder" size="0.035" fromto="0.03 0 0 0.06 0 0"
                         material="drive"/>
@@ -219,6 +234,7 @@
     <intvelocity name="base_x_vel" class="base_slide" joint="base_x"/>
     <intvelocity name="base_y_vel" class="base_slide" joint="base_y"/>
     <intvelocity name="base_yaw_vel" class="base_hinge" joint="base_yaw"/>
+    <motor name="torso_lift_motor" class="lift" joint="torso_lift"/>
     <motor name="arm_1_motor" class="shoulder" joint="arm_1"/>
     <motor name="arm_2_motor" class="shoulder" joint="arm_2"/>
     <motor name="arm_3_motor" class="upper_arm_roll" joint="arm_3"/>
