@@ -15,6 +15,10 @@ Distances`) each pair is one row ``−J_d q̇ ≤ ξ (d − d_s) / (d_i − d_s)
 ``G q̇ ≤ h`` (:class:`Constraint`), which the IK enforces with priority over the hand task. A
 repulsion in the null space of the hand task (``repulsion_gain_1_s``) moves the robot, its base
 above all, away from a pair before the row has to act, as Khatib's potential fields do.
+
+The same damper keeps the base from driving into what is around it (the carcass in front of a
+lid, the cabinet a drawer is pushed into): a base-mounted range sensor's nearest obstacle points
+(:class:`BaseProximity`) become rows on the base joints (:func:`base_obstacle_distances`).
 """
 
 from __future__ import annotations
@@ -27,6 +31,51 @@ import numpy as np
 from pliant.control import checks
 from pliant.control.kinematics import Distances
 from pliant.errors import ParameterError
+
+
+class BaseProximity(NamedTuple):
+    """The obstacle points nearest to the base, as a base-mounted range sensor sees them.
+
+    A laser scanner or sonar ring of a mobile base gives, for each obstacle near the robot, how
+    far it is and in which direction. Here each entry is one obstacle, with the robot's point
+    nearest to it (on the chassis or torso), so that the IK can keep the base away as it keeps
+    the arm from the torso: :func:`base_obstacle_distances`.
+    """
+
+    distance_m: np.ndarray  # (m,) from the obstacle to the robot's nearest point [m]
+    point_base_m: np.ndarray  # (m, 2) that point of the robot, base frame (x forward) [m]
+    direction_world: np.ndarray  # (m, 2) unit, from the obstacle towards that point, world
+
+
+def base_obstacle_distances(proximity: BaseProximity, q: np.ndarray) -> Distances:
+    """Obstacle distances as :class:`Distances` rows on the base joints of ``q`` (x, y, yaw...).
+
+    A point ``p`` fixed to the base moves at ``(ẋ, ẏ) + ψ̇ ẑ × R(ψ) p``; its distance from a
+    static obstacle in the direction ``n`` changes at ``ḋ = nᵀ (ẋ, ẏ) + ψ̇ nᵀ (ẑ × R(ψ) p)``.
+    The other joints do not move the base (columns of zeros).
+    """
+    n = q.shape[0]
+    m = proximity.distance_m.shape[0]
+    J = np.zeros((m, n))
+    c, s = np.cos(q[2]), np.sin(q[2])
+    px, py = proximity.point_base_m[:, 0], proximity.point_base_m[:, 1]
+    nx, ny = proximity.direction_world[:, 0], proximity.direction_world[:, 1]
+    J[:, 0] = nx
+    J[:, 1] = ny
+    # ẑ × (R p) = (−(s px + c py), c px − s py)
+    J[:, 2] = -nx * (s * px + c * py) + ny * (c * px - s * py)
+    return Distances(proximity.distance_m, J, (("base", "obstacle"),) * m)
+
+
+def merge_distances(a: Distances | None, b: Distances | None) -> Distances | None:
+    """The pairs of both (either may be None)."""
+    if a is None or not a.pairs:
+        return b
+    if b is None or not b.pairs:
+        return a
+    return Distances(
+        np.concatenate((a.distance_m, b.distance_m)), np.vstack((a.J, b.J)), a.pairs + b.pairs
+    )
 
 
 class Constraint(NamedTuple):

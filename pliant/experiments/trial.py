@@ -288,7 +288,9 @@ def run_trial(
         m = world.measure()
         q = m.q[first:]
         tau_ff = robot.gravity_torque(m.q)[N_BASE:]
-        out = controller.step(dt, q, m.qdot[first:], m.wrench_sensor, tau_ff)
+        out = controller.step(
+            dt, q, m.qdot[first:], m.wrench_sensor, tau_ff, base_proximity=m.base_proximity
+        )
         world.step(out.tau_arm, base_command if spec.fixed_base else out.qdot_base)
         recorder.tick(tick, out)
         if on_tick is not None:

@@ -94,9 +94,16 @@ class GraspSpring:
         self._quat_grasp = np.empty(4)
         self._quat_handle = np.empty(4)
         self._rot_local = np.empty(3)
+        self._quat_target = np.empty(4)  # the handle frame turned into the held grasp frame
+        self._quat_handle_grasp = np.array([1.0, 0.0, 0.0, 0.0])
         slip = params.bar_slip_torque_nm
         self._slip_limit_rad = None if slip is None else slip / params.rot_stiffness_nm_rad
         self.reset()
+
+    def hold(self, R_handle_grasp: np.ndarray) -> None:
+        """Hold the handle with the grasp frame at ``R_handle_grasp`` (3, 3) in the handle frame
+        (the approach and roll the stance chose; the identity grasps along the handle frame)."""
+        mujoco.mju_mat2Quat(self._quat_handle_grasp, np.ascontiguousarray(R_handle_grasp).ravel())
 
     def reset(self) -> None:
         """The bar back at its grasped angle (no slip accumulated)."""
@@ -109,10 +116,11 @@ class GraspSpring:
         the handle at (hx, hy, hz) [m]; None past a release threshold (the grasp is lost).
 
         ``f = k (p_handle − p_grasp) + c (v_handle − v_grasp)``, ``m = k_r r + c_r (ω_handle −
-        ω_grasp)`` with ``r`` the rotation vector from the grasp frame to the handle frame, in
-        world coordinates, less the bar's slip about the bar axis (the grasp frame's z): when
-        ``k_r`` times the rest of that component would exceed ``bar_slip_torque_nm`` the bar
-        turns in the fingers (:attr:`slip_rad` grows) and the spring holds it at that torque.
+        ω_grasp)`` with ``r`` the rotation vector from the grasp frame to the held frame (the
+        handle frame turned by :meth:`hold`), in world coordinates, less the bar's slip about
+        the bar axis (the grasp frame's z): when ``k_r`` times the rest of that component would
+        exceed ``bar_slip_torque_nm`` the bar turns in the fingers (:attr:`slip_rad` grows)
+        and the spring holds it at that torque.
         Python floats for the 3-vector arithmetic (several times cheaper than numpy calls on
         3-vectors, every physics step), MuJoCo's C helpers for the site velocities and the
         rotation error.
@@ -122,7 +130,8 @@ class GraspSpring:
         mujoco.mj_objectVelocity(model, data, _SITE, self._handle_site, self._v_handle, 0)
         mujoco.mju_mat2Quat(self._quat_grasp, self._R_grasp)
         mujoco.mju_mat2Quat(self._quat_handle, self._R_handle)
-        mujoco.mju_subQuat(self._rot_local, self._quat_handle, self._quat_grasp)  # grasp frame
+        mujoco.mju_mulQuat(self._quat_target, self._quat_handle, self._quat_handle_grasp)
+        mujoco.mju_subQuat(self._rot_local, self._quat_target, self._quat_grasp)  # grasp frame
         # (ω, v) of the handle relative to the grasp site
         hwx, hwy, hwz, hvx, hvy, hvz = self._v_handle.tolist()
         gwx, gwy, gwz, gvx, gvy, gvz = self._v_grasp.tolist()

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from pliant.control import checks
-from pliant.errors import PliantError
+from pliant.errors import ParameterError, PliantError
+from pliant.sim.contacts import SELF_CLEARANCE_CAP_M, RobotContacts
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices
 
@@ -33,8 +35,31 @@ PLACEMENT_ATTEMPTS = 8
 """Initial guesses tried by the set-up IK: the ready posture, then seeded random ones."""
 
 
+APPROACHES = ("front", "above", "below", "side")
+"""The ways the hand may come to the handle, in the order ``auto`` tries them."""
+
+START_CLEARANCE_M = 0.02
+"""Least distance between the arm and the robot's base, column or torso at the start [m]."""
+
+CONSTRAINTS = ("reach", "joint limit", "contact", "clearance", "approach")
+"""What can make a start impossible (:attr:`PlacementError.constraint`)."""
+
+
 class PlacementError(PliantError):
-    """The robot cannot be posed on the handle at the requested placement."""
+    """The robot cannot be posed on the handle: ``constraint`` (one of :data:`CONSTRAINTS`)
+    says which requirement failed, the message how."""
+
+    def __init__(self, constraint: str, message: str) -> None:
+        super().__init__(f"{constraint}: {message}")
+        self.constraint = constraint
+
+
+class Stance(NamedTuple):
+    """The start of a trial: the robot's configuration and how the hand holds the handle."""
+
+    q: np.ndarray  # (11,) base pose, lift and arm [m, rad]
+    approach: str  # one of APPROACHES
+    R_handle_grasp: np.ndarray  # (3, 3) the grasp frame in the handle frame
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,44 +96,137 @@ def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
     return R @ local
 
 
-def stance(model: mujoco.MjModel, handle_site: int, placement: Placement) -> np.ndarray:
-    """Base pose from the placement, arm posed on the handle by IK; returns q (11,).
+def approach_directions(R_handle: np.ndarray, approach: str) -> list[np.ndarray]:
+    """The grasp's approach directions (unit, world, perpendicular to the bar) for a handle.
 
-    The nominal stance faces the handle's approach axis and is found by whole-body IK with
-    the base heading fixed: base (x, y) and arm move so that the hand is on the handle with
-    the arm as close as possible to the ready posture. The placement offsets then move the
-    base, and an arm-only IK re-poses the hand on the handle.
+    The handle frame ``R_handle`` (3, 3) has x into the device front and z along the bar.
+    ``front``: along x; ``above`` / ``below``: world down / up, made perpendicular to the bar
+    (none for a vertical bar); ``side``: along the front, both ways (``±y``, horizontal enough
+    only). Approaches steeper than 60° from what they name are left out.
+    """
+    x_h, y_h, bar = R_handle[:, 0], R_handle[:, 1], R_handle[:, 2]
+    if approach == "front":
+        return [x_h.copy()]
+    if approach in ("above", "below"):
+        v = np.array([0.0, 0.0, -1.0 if approach == "above" else 1.0])
+        a = v - (v @ bar) * bar
+        norm = float(np.linalg.norm(a))
+        return [a / norm] if norm >= 0.5 else []
+    if approach == "side":
+        return [sign * y_h for sign in (1.0, -1.0) if math.hypot(*y_h[:2]) >= 0.5]
+    raise ParameterError(
+        f"approach must be one of {', '.join(APPROACHES)} or auto, got {approach!r}"
+    )
+
+
+def grasp_frame(a: np.ndarray, bar: np.ndarray) -> np.ndarray:
+    """The grasp frame (3, 3) approaching along ``a`` with its z along ``bar`` (both unit, ⟂)."""
+    return np.column_stack([a, np.cross(bar, a), bar])
+
+
+class _Candidate(NamedTuple):
+    q: np.ndarray  # (11,)
+    approach: str
+    R_world_grasp: np.ndarray  # (3, 3)
+    score: float  # the start's smallest margin: joint range fraction or clearance / cap
+    failure: PlacementError | None  # why it is not a valid start (None: it is)
+
+
+def stance(
+    model: mujoco.MjModel,
+    handle_site: int,
+    placement: Placement,
+    side: np.ndarray,
+    approach: str = "auto",
+) -> Stance:
+    """The start of a trial: where the base stands and how the hand holds the handle.
+
+    For the approach (or, with ``auto``, each of :data:`APPROACHES` in turn until one works)
+    and each of its directions and both grasp rolls (the grasp's z along ``+bar`` or ``−bar``),
+    the nominal stance is found by whole-body pose IK with the base heading fixed (facing along
+    the approach, or towards the device from ``side`` when the approach is steep): base
+    (x, y), lift and arm move so that the hand is on the handle with the manipulator as close
+    as possible to the ready posture. The placement's offsets then move the base, and a
+    manipulator-only IK re-poses the hand. A start is valid if the hand reaches (reach), the
+    joints keep :data:`PLACEMENT_MARGIN_RAD` from their limits (joint limit), nothing touches
+    (contact) and the arm keeps :data:`START_CLEARANCE_M` from the robot's body (clearance).
+    Of the valid starts, the one with the largest smallest margin wins: a rule that is
+    continuous in the geometry, so a slightly tilted axis gets the same grasp as an exact one.
 
     Args:
         model: the compiled world (robot and mechanism), in its initial (closed) state.
         handle_site: id of the handle site, the grasp target.
         placement: the offsets from the nominal stance.
+        side: horizontal unit vector (3,) from the handle towards where the robot stands.
+        approach: ``front``, ``above``, ``below``, ``side`` or ``auto``.
 
     Raises:
-        PlacementError: the hand cannot be posed on the handle from there.
+        PlacementError: no valid start; ``constraint`` names what failed first for the best
+            candidate (reach, joint limit, contact, clearance) or ``approach``.
     """
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     p_handle = data.site_xpos[handle_site].copy()
     R_handle = data.site_xmat[handle_site].reshape(3, 3).copy()
-    approach = R_handle[:2, 0]
-    if np.linalg.norm(approach) < 0.5:
-        raise PlacementError("the handle's approach axis is too steep to stand in front of")
-    yaw0 = math.atan2(approach[1], approach[0])
-    heading = np.array([math.cos(yaw0), math.sin(yaw0)])
+    names = APPROACHES if approach == "auto" else (approach,)
+    tried = []
+    for name in names:
+        candidates = [
+            _candidate(model, p_handle, grasp_frame(a, sign * R_handle[:, 2]), placement, side)
+            for a in approach_directions(R_handle, name)
+            for sign in (1.0, -1.0)
+        ]
+        valid = [c._replace(approach=name) for c in candidates if c.failure is None]
+        if valid:
+            best = max(valid, key=lambda c: c.score)
+            return Stance(best.q, name, R_handle.T @ best.R_world_grasp)
+        tried += candidates
+    if not tried:
+        raise PlacementError(
+            "approach", f"no {approach} approach to a bar along {R_handle[:, 2].round(2)}"
+        )
+    raise max(tried, key=lambda c: c.score).failure
+
+
+def _unreached(q: np.ndarray, limits: tuple[np.ndarray, np.ndarray], what: str) -> PlacementError:
+    """Why the pose IK fell short: a joint held on its limit (joint limit), or reach."""
+    arm = q[N_BASE:]
+    on_limit = [
+        JOINTS[N_BASE + i]
+        for i in np.flatnonzero((arm <= limits[0] + 1e-6) | (arm >= limits[1] - 1e-6))
+    ]
+    if on_limit:
+        return PlacementError("joint limit", f"{what}: {', '.join(on_limit)} on its limit")
+    return PlacementError("reach", what)
+
+
+def _candidate(
+    model: mujoco.MjModel,
+    p_handle: np.ndarray,
+    R_grasp: np.ndarray,
+    placement: Placement,
+    side: np.ndarray,
+) -> _Candidate:
+    """The start that holds the handle with the grasp frame ``R_grasp``, and its checks."""
+    heading = R_grasp[:2, 0]
+    if np.linalg.norm(heading) < 0.5:  # a steep approach: face the device from the side
+        heading = -side[:2]
+    heading = heading / np.linalg.norm(heading)
+    yaw0 = math.atan2(heading[1], heading[0])
     left = np.array([-heading[1], heading[0]])
     robot = RobotIndices.from_model(model)
-    limits = (
-        robot.q_lower[N_BASE:] + PLACEMENT_MARGIN_RAD,
-        robot.q_upper[N_BASE:] - PLACEMENT_MARGIN_RAD,
-    )
+    lower, upper = robot.q_lower[N_BASE:], robot.q_upper[N_BASE:]
+    limits = (lower + PLACEMENT_MARGIN_RAD, upper - PLACEMENT_MARGIN_RAD)
     kinematics = MujocoKinematics(model, GRASP_SITE, JOINTS)
-    target = (p_handle, R_handle)
+    target = (p_handle, R_grasp)
     q = np.r_[p_handle[:2] - NOMINAL_REACH_M * heading, yaw0, Q_READY]
     whole_body = np.r_[True, True, False, [True] * N_ARM]
-    q, residual = pose_hand(kinematics, q, target, whole_body, limits, pull_to=Q_READY)
+    q, residual = pose_hand(
+        kinematics, q, target, whole_body, limits, pull_to=Q_READY, base_line=heading
+    )
     if residual[0] > 1e-3:
-        raise PlacementError(f"no nominal stance reaches the handle at {p_handle.round(3)}")
+        what = f"no stance in front of the handle at {p_handle.round(3)} reaches it"
+        return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, what))
     q[:2] += placement.forward_m * heading + placement.lateral_m * left
     q[2] += placement.yaw_rad
     arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
@@ -119,13 +237,35 @@ def stance(model: mujoco.MjModel, handle_site: int, placement: Placement) -> np.
         q[N_BASE:] = nominal_arm if attempt == 0 else rng.uniform(*limits)
         q, residual = pose_hand(kinematics, q, target, arm_only, limits, pull_to=None)
         if residual[0] < 1e-5 and residual[1] < 1e-4:
-            return q
+            break
         best = min(best, residual)
-    raise PlacementError(
-        f"cannot pose the arm on the handle from placement {placement}: residual "
-        f"{best[0] * 1e3:.1f} mm, {math.degrees(best[1]):.1f}° after {PLACEMENT_ATTEMPTS} "
-        "attempts"
-    )
+    else:
+        what = (
+            f"the arm cannot hold the handle from placement {placement}: residual "
+            f"{best[0] * 1e3:.1f} mm, {math.degrees(best[1]):.1f}° after "
+            f"{PLACEMENT_ATTEMPTS} attempts"
+        )
+        return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, what))
+    margin = float(np.min(np.minimum(q[N_BASE:] - lower, upper - q[N_BASE:]) / (upper - lower)))
+    data = mujoco.MjData(model)
+    data.qpos[robot.qpos_adr] = q
+    mujoco.mj_forward(model, data)
+    contacts = RobotContacts(model)
+    touching = contacts.contacts(data)
+    clearance = contacts.self_clearance_m(data)
+    score = min(margin, clearance / SELF_CLEARANCE_CAP_M)
+    failure = None
+    if touching:
+        failure = PlacementError(
+            "contact", "the robot starts touching " + ", ".join(f"{a}/{b}" for a, b in touching[:3])
+        )
+    elif clearance < START_CLEARANCE_M:
+        failure = PlacementError(
+            "clearance",
+            f"the arm starts {clearance * 1e3:.0f} mm from the robot's body "
+            f"(at least {START_CLEARANCE_M * 1e3:.0f} mm)",
+        )
+    return _Candidate(q, "", R_grasp, score, failure)
 
 
 def pose_hand(
@@ -136,6 +276,7 @@ def pose_hand(
     limits: tuple[np.ndarray, np.ndarray],
     pull_to: np.ndarray | None,
     iterations: int = 400,
+    base_line: np.ndarray | None = None,
 ) -> tuple[np.ndarray, tuple[float, float]]:
     """Damped least-squares pose IK over the ``free`` joints, arm kept inside its ranges.
 
@@ -150,6 +291,8 @@ def pose_hand(
         free: (11,) bool, the joints the IK may move.
         limits: the manipulator's (lower (8,), upper (8,)) bounds [m, rad].
         pull_to: the manipulator posture of the null-space pull (8,), or None.
+        base_line: a horizontal unit vector (2,) along which alone the base may move (when
+            base x and y are free), or None for anywhere.
         iterations: the IK's iterations.
 
     Returns:
@@ -166,7 +309,10 @@ def pose_hand(
         residual = (float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:])))
         if residual[0] < 1e-6 and residual[1] < 1e-5:
             break
-        J = hand.J_world * free  # (6, 10), fixed joints zeroed
+        J = hand.J_world * free  # (6, 11), fixed joints zeroed
+        if base_line is not None:  # base x, y as one coordinate along the line
+            J[:, 0] = J[:, 0] * base_line[0] + J[:, 1] * base_line[1]
+            J[:, 1] = 0.0
         qa = q[N_BASE:]
         gradient = J.T @ error
         J[:, N_BASE:][:, (qa <= lower + 1e-9) & (gradient[N_BASE:] < 0.0)] = 0.0
@@ -176,6 +322,8 @@ def pose_hand(
         if iteration < iterations // 2:
             pull = np.r_[np.zeros(N_BASE), arm_goal - qa] * free
             step += 0.05 * (pull - J.T @ np.linalg.solve(JJt, J @ pull))
+        if base_line is not None:
+            step[:2] = step[0] * base_line
         q += step
         q[N_BASE:] = np.where(free_arm, np.clip(q[N_BASE:], lower, upper), q[N_BASE:])
     return q, residual

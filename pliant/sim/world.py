@@ -18,13 +18,16 @@ start (:mod:`pliant.sim.stance`) has the hand already on the handle.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from pliant.control import checks
+from pliant.control.limits import BaseProximity
 from pliant.errors import ParameterError
+from pliant.sim.contacts import RobotContacts
 from pliant.sim.grasp import GraspParams, GraspSpring
 from pliant.sim.kinematics import MujocoKinematics, contiguous_index
 from pliant.sim.mechanisms import (
@@ -32,6 +35,7 @@ from pliant.sim.mechanisms import (
     Mechanism,
     MechanismNames,
     MechanismState,
+    Revolute,
     add_mechanism,
     mechanism_state,
 )
@@ -41,7 +45,6 @@ from pliant.sim.robot import (
     GRIPPER_BODY,
     JOINTS,
     TORSO_BODY,
-    UPPER_ARM_BODY,
     RobotIndices,
     load_robot_spec,
     robot_model,
@@ -53,7 +56,7 @@ from pliant.sim.sensors import (
     ForceTorqueNoise,
     ForceTorqueSensor,
 )
-from pliant.sim.stance import Placement, stance
+from pliant.sim.stance import Placement, PlacementError, stance
 
 N_BASE = 3
 N_ARM = len(JOINTS) - N_BASE  # the manipulator: lift and arm
@@ -68,8 +71,29 @@ joint-side encoders instead (one count = 2π/4096 rad, 0.9 mm at the hand); see
 LIFT_RESOLUTION_M = 1e-5
 """Resolution of the torso lift's encoder [m] (a ball-screw motor encoder)."""
 
+PROXIMITY_RANGE_M = 0.25
+"""Range of the base's proximity sensing (a laser scanner at the chassis, sonars on the torso):
+furniture closer than this to the chassis, lift column or torso is reported [m]."""
+
 BASE_LINEAR_RESOLUTION_M = 1e-5
 """Resolution of the base odometry in x and y [m] (wheel encoders through the kinematics)."""
+
+
+def standing_side(mechanism: Mechanism) -> np.ndarray:
+    """Horizontal unit vector (3,) from the handle towards where the robot stands.
+
+    In front of the device: along its front normal, or, for a front that faces up or down
+    (a lid), on the handle's side of the hinge.
+    """
+    side = mechanism.front_normal * np.array([1.0, 1.0, 0.0])
+    if np.linalg.norm(side) < 0.5 and isinstance(mechanism, Revolute):
+        side = mechanism.handle_direction * np.array([1.0, 1.0, 0.0])
+    norm = float(np.linalg.norm(side))
+    if norm < 0.5:
+        raise PlacementError(
+            "approach", "the device's front faces up or down and it has no hinge to stand by"
+        )
+    return side / norm
 
 
 class Measurement(NamedTuple):
@@ -78,6 +102,7 @@ class Measurement(NamedTuple):
     q: np.ndarray  # (11,) quantised joint positions (x, y, yaw, lift, arm) [m, rad]
     qdot: np.ndarray  # (11,) finite-difference joint velocities [m/s, rad/s]
     wrench_sensor: np.ndarray  # (6,) raw F/T reading, sensor frame, docs/conventions.md sign
+    base_proximity: BaseProximity  # obstacles within PROXIMITY_RANGE_M of the base and torso
 
 
 class GroundTruth(NamedTuple):
@@ -88,10 +113,6 @@ class GroundTruth(NamedTuple):
     grasp_held: bool
     collisions: tuple[tuple[str, str], ...]  # geom pairs in contact, robot vs anything but grasp
     q: np.ndarray  # (11,) exact robot configuration
-
-
-SELF_CLEARANCE_CAP_M = 0.10
-"""The largest distance :meth:`World.self_clearance_m` reports [m] (beyond it, it says this)."""
 
 
 class _Views:
@@ -139,6 +160,11 @@ class World:
         control_dt_s: the control period [s], an integer multiple of the 1 ms physics step.
         encoder_gear_ratio: motor revolutions per joint revolution behind the 4096-count
             encoders of the arm (1 = joint-side encoders), >= 1.
+        approach: how the hand comes to the handle (:data:`pliant.sim.stance.APPROACHES`,
+            or ``auto``: the first that gives a valid start).
+
+    Raises:
+        PlacementError: no valid start (the error names the constraint that failed).
 
     Attributes:
         handle_push_n: an extra force on the handle, world frame (3,) [N], for scripted pushes
@@ -154,6 +180,7 @@ class World:
         seed: int = 0,
         control_dt_s: float = 1e-3,
         encoder_gear_ratio: float = ENCODER_GEAR_RATIO,
+        approach: str = "auto",
     ) -> None:
         self.mechanism = mechanism
         self.placement = placement if placement is not None else Placement()
@@ -181,8 +208,9 @@ class World:
         self._handle_site = self.model.site(self.names.handle_site).id
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
-        self._robot_bodies = self._subtree(self.model.body(BASE_BODY).id)
-        self._self_pairs = self._arm_body_pairs()
+        self._contacts = RobotContacts(self.model)
+        self._proximity_pairs = self._base_furniture_pairs()
+        self._fromto = np.empty(6)
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._views = _Views(self.data, self)
         self._spring = GraspSpring(
@@ -194,30 +222,32 @@ class World:
         joint = REVOLUTE_RESOLUTION_RAD / gear
         resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, joint, LIFT_RESOLUTION_M, [joint] * 7]
         self.encoders = Encoders(resolution)
-        self.q_start = stance(self.model, self._handle_site, self.placement)
+        self.stance = stance(
+            self.model, self._handle_site, self.placement, standing_side(mechanism), approach
+        )
+        self.q_start = self.stance.q
+        self._spring.hold(self.stance.R_handle_grasp)
         self.reset()
 
     # ---------------------------------------------------------------------------- set-up
 
-    def _subtree(self, root: int) -> frozenset[int]:
-        parents = self.model.body_parentid
-        bodies = {root}
-        for body in range(root + 1, self.model.nbody):
-            if parents[body] in bodies:
-                bodies.add(body)
-        return frozenset(bodies)
-
-    def _arm_body_pairs(self) -> tuple[tuple[int, int], ...]:
-        """(arm geom, base or torso geom) collision-geom pairs, for :meth:`self_clearance_m`."""
+    def _base_furniture_pairs(self) -> tuple[tuple[int, int], ...]:
+        """(robot body geom, furniture geom) pairs the proximity sensing watches."""
         model = self.model
-        arm = self._subtree(model.body(UPPER_ARM_BODY).id)
         body = {model.body(BASE_BODY).id, model.body(TORSO_BODY).id}
-        colliding = [
-            g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]
+        furniture = {
+            model.body(self.names.static_body).id,
+            model.body(self.names.moving_body).id,
+        }
+        robot = [
+            g for g in range(model.ngeom) if model.geom_bodyid[g] in body and model.geom_contype[g]
         ]
-        arm_geoms = [g for g in colliding if model.geom_bodyid[g] in arm]
-        body_geoms = [g for g in colliding if model.geom_bodyid[g] in body]
-        return tuple((a, b) for a in arm_geoms for b in body_geoms)
+        device = [
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] in furniture and model.geom_contype[g]
+        ]
+        return tuple((r, f) for r in robot for f in device)
 
     def reset(self) -> None:
         """Back to the start: mechanism closed, arm on the handle, grasp held, at rest, no
@@ -354,7 +384,32 @@ class World:
         # the sensor (docs/conventions.md): the opposite sign.
         raw = np.negative(self.data.sensordata[views.ft], out=views.raw)
         wrench = self._ft.read(raw)
-        return Measurement(reading.q, reading.qdot, wrench)
+        return Measurement(reading.q, reading.qdot, wrench, self._base_proximity())
+
+    def _base_proximity(self) -> BaseProximity:
+        """Furniture near the chassis, column and torso: the base's range sensing."""
+        model, data, fromto = self.model, self.data, self._fromto
+        x, y, yaw = self._views.qpos_robot[:N_BASE].tolist()
+        c, s = math.cos(yaw), math.sin(yaw)
+        found = []
+        for robot_geom, furniture_geom in self._proximity_pairs:
+            distance = mujoco.mj_geomDistance(
+                model, data, robot_geom, furniture_geom, PROXIMITY_RANGE_M, fromto
+            )
+            if distance >= PROXIMITY_RANGE_M:
+                continue
+            rx, ry, rz, ox, oy, oz = fromto.tolist()
+            sign = 1.0 if distance >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
+            dx, dy, dz = sign * (rx - ox), sign * (ry - oy), sign * (rz - oz)
+            horizontal = math.hypot(dx, dy)
+            if horizontal < 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz) or horizontal < 1e-9:
+                continue  # an obstacle above or below: not in the sensor's plane
+            px, py = rx - x, ry - y
+            found.append(
+                (distance, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
+            )
+        rows = np.array(found, dtype=float).reshape(-1, 5)
+        return BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
 
     def truth(self) -> GroundTruth:
         """Ground truth for evaluation only; never feed it to the controller."""
@@ -368,32 +423,13 @@ class World:
 
     def self_clearance_m(self) -> float:
         """Ground truth: the smallest distance between the arm (upper arm to gripper) and the
-        robot's base or torso [m], at most :data:`SELF_CLEARANCE_CAP_M` (≤ 0 in contact).
-
-        The whole-body IK does not avoid self-collision (the paper has no such term), so a
-        trial that starts with the elbow a few millimetres from the torso can touch it in the
-        first tenth of a second; :func:`pliant.experiments.suites.reachable` asks for more.
-        """
-        model, data = self.model, self.data
-        fromto = self._views.fromto
-        clearance = SELF_CLEARANCE_CAP_M
-        for arm_geom, body_geom in self._self_pairs:
-            distance = mujoco.mj_geomDistance(model, data, arm_geom, body_geom, clearance, fromto)
-            clearance = min(clearance, distance)
-        return clearance
+        robot's base, column or torso [m], at most :data:`SELF_CLEARANCE_CAP_M` (≤ 0 in
+        contact)."""
+        return self._contacts.self_clearance_m(self.data)
 
     def collisions(self) -> tuple[tuple[str, str], ...]:
         """Geom pairs in contact where the robot touches itself or anything else."""
-        model, data, robot = self.model, self.data, self._robot_bodies
-        if not data.ncon:  # the usual case, checked every tick
-            return ()
-        pairs = []
-        for i in range(data.ncon):
-            contact = data.contact[i]
-            b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
-            if b1 in robot or b2 in robot:
-                pairs.append((model.geom(contact.geom1).name, model.geom(contact.geom2).name))
-        return tuple(pairs)
+        return self._contacts.contacts(self.data)
 
     def sensor_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact F/T sensor pose (p (3,), R (3, 3)) in the world, for tests and tools."""

@@ -19,6 +19,7 @@ from pliant.sim.mechanisms.spec import (
     Mechanism,
     Prismatic,
     Revolute,
+    closing_spring,
     latched_friction,
 )
 
@@ -63,7 +64,8 @@ class _Layout(NamedTuple):
     limit: float  # upper end stop [m] or [rad]
     friction: float  # dry friction when closed, i.e. latched [N] or [N m]
     damping: float
-    stiffness: float
+    stiffness: float  # closing spring [N/m] or [N m/rad]
+    spring_ref: float  # its rest position, behind closed by preload / stiffness [m] or [rad]
     p_world_body: np.ndarray  # (3,)
     R_world_body: np.ndarray  # (3, 3)
     p_body_handle: np.ndarray  # (3,)
@@ -73,6 +75,12 @@ class _Layout(NamedTuple):
     solid: _Box  # the box whose uniform mass gives the inertia, local
     carcass_center: np.ndarray  # (3,) world
     carcass_size: np.ndarray  # (3,) along the device frame axes
+
+
+def _spring(mech: Mechanism) -> dict[str, float]:
+    """The closing spring as MuJoCo's joint spring: its stiffness and rest position."""
+    stiffness, preload = closing_spring(mech)
+    return {"stiffness": stiffness, "spring_ref": -preload / stiffness if preload else 0.0}
 
 
 def _frame_xy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -100,8 +108,9 @@ def _handle_boxes(layout: _Layout, length: float, thickness: float, standoff: fl
 def _prismatic_layout(mech: Prismatic) -> _Layout:
     depth, width, height = mech.box_size_m
     s, p = mech.handle_standoff_m, PANEL_M
-    R = _frame_xy(-mech.axis, mech.handle_bar_axis)
+    R = _frame_xy(-mech.front_normal, mech.handle_bar_axis)
     inner = depth - p  # length of sides and bottom behind the front panel
+    pushed_in = max(0.0, -float(mech.axis @ mech.front_normal)) * mech.travel_m
     panels = [
         _Box(np.array([s + p / 2.0, 0.0, 0.0]), np.array([p, width, height]) / 2.0),
         _Box(np.array([s + depth - p / 2.0, 0.0, 0.0]), np.array([p, width, height]) / 2.0),
@@ -113,16 +122,19 @@ def _prismatic_layout(mech: Prismatic) -> _Layout:
     for side in (-1.0, 1.0):
         center = np.array([s + p + inner / 2.0, side * (width - p) / 2.0, 0.0])
         panels.append(_Box(center, np.array([inner, p, height]) / 2.0))
-    # fitted carcass: its front just behind the drawer front, _GAP_M clearance all round
-    size = np.array([depth + _GAP_M, width + 2 * (p + _GAP_M), height + 2 * (p + _GAP_M)])
+    # fitted carcass: its front just behind the drawer front, _GAP_M clearance all round, deep
+    # enough for a drawer pushed in
+    size = np.array(
+        [depth + _GAP_M + pushed_in, width + 2 * (p + _GAP_M), height + 2 * (p + _GAP_M)]
+    )
     center_local = np.array([s + p + _GAP_M + size[0] / 2.0, 0.0, 0.0])
     return _Layout(
         joint_type=mujoco.mjtJoint.mjJNT_SLIDE,
-        joint_axis=np.array([-1.0, 0.0, 0.0]),
+        joint_axis=R.T @ mech.axis,
         limit=mech.travel_m,
         friction=latched_friction(mech),
         damping=mech.damping_n_s_m,
-        stiffness=0.0,
+        **_spring(mech),
         p_world_body=mech.handle_position_m,
         R_world_body=R,
         p_body_handle=np.zeros(3),
@@ -143,9 +155,10 @@ def _prismatic_layout(mech: Prismatic) -> _Layout:
 def _revolute_layout(mech: Revolute) -> _Layout:
     thickness, width, height = mech.leaf_size_m
     s, r, p = mech.handle_standoff_m, mech.handle_radius_m, PANEL_M
+    o = mech.hinge_offset_m  # the leaf's front face behind the axis [m]
     R = _frame_xy(-mech.front_normal, mech.handle_direction)  # z = hinge_axis
     leaf = _Box(
-        np.array([s + thickness / 2.0, width / 2.0, mech.leaf_axial_offset_m]),
+        np.array([o + thickness / 2.0, width / 2.0, mech.leaf_axial_offset_m]),
         np.array([thickness, width, height]) / 2.0,
     )
     # handle z along the bar, the sign making it point up (as given when the axis is horizontal)
@@ -155,14 +168,14 @@ def _revolute_layout(mech: Revolute) -> _Layout:
     center_local = leaf.center + np.array([thickness / 2.0 + _GAP_M + width / 2.0, 0.0, 0.0])
     return _Layout(
         joint_type=mujoco.mjtJoint.mjJNT_HINGE,
-        joint_axis=np.array([0.0, 0.0, 1.0]),
+        joint_axis=np.array([0.0, 0.0, -1.0 if mech.pushed else 1.0]),
         limit=mech.opening_range_rad,
         friction=latched_friction(mech),
         damping=mech.damping_nm_s_rad,
-        stiffness=mech.closing_spring_nm_rad,
+        **_spring(mech),
         p_world_body=mech.hinge_point_m,
         R_world_body=R,
-        p_body_handle=np.array([0.0, r, 0.0]),
+        p_body_handle=np.array([o - s, r, 0.0]),
         R_body_handle=np.diag([1.0, up, up]),
         bar_body=np.array([0.0, 0.0, 1.0]),
         panels=[leaf],
@@ -233,11 +246,12 @@ def add_mechanism(spec: mujoco.MjSpec, mech: Mechanism, name: str = "mech") -> M
 
     Element names are prefixed ``f"{name}/"``. The joint has q = 0 closed, ``range`` [0, travel]
     or [0, opening_range], damping, Coulomb ``frictionloss``, the closing spring as
-    ``stiffness`` with ``springref`` 0, and armature :data:`ARMATURE`. The model is compiled in
-    the closed, latched state: the joint's frictionloss is the latch's hold force; a
-    :class:`LatchController` must update it before every step to release the latch outside the
-    zone. Furniture geoms use :data:`FURNITURE_CONTYPE`/:data:`FURNITURE_CONAFFINITY`; handle
-    geoms are visual only (the gripper is welded to the handle site).
+    ``stiffness`` with the rest position ``springref`` that gives its preload at closed, and
+    armature :data:`ARMATURE`. The model is compiled in the closed, latched state: the joint's
+    frictionloss is the latch's hold force; a :class:`LatchController` must update it before
+    every step to release the latch outside the zone. Furniture geoms use
+    :data:`FURNITURE_CONTYPE`/:data:`FURNITURE_CONAFFINITY`; handle geoms are visual only (the
+    gripper is held to the handle site by the grasp spring).
     """
     if not name or "/" in name:
         raise ParameterError(f"name must be a non-empty string without '/', got {name!r}")
@@ -260,9 +274,9 @@ def add_mechanism(spec: mujoco.MjSpec, mech: Mechanism, name: str = "mech") -> M
     moving.mass = mech.mass_kg
     moving.ipos = layout.solid.center
     moving.inertia = mech.mass_kg / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
-    limit = layout.limit  # MJCF angles are in degrees unless compiler.degree is off
+    limit, spring_ref = layout.limit, layout.spring_ref
     if layout.joint_type == mujoco.mjtJoint.mjJNT_HINGE and spec.compiler.degree:
-        limit = math.degrees(limit)
+        limit, spring_ref = math.degrees(limit), math.degrees(spring_ref)  # MJCF degrees
     joint = moving.add_joint(
         name=names.joint,
         type=layout.joint_type,
@@ -274,7 +288,7 @@ def add_mechanism(spec: mujoco.MjSpec, mech: Mechanism, name: str = "mech") -> M
     )
     joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
     joint.stiffness = [layout.stiffness, 0.0, 0.0]
-    joint.springref = 0.0
+    joint.springref = spring_ref
     joint.solref_friction = _SOLREF_FRICTION
     joint.solimp_friction = _SOLIMP_FRICTION
     joint.solref_limit = _SOLREF_LIMIT

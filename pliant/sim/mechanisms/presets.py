@@ -45,7 +45,7 @@ def cupboard_door(breakaway_force_n: float = 20.0) -> Revolute:
     """
     return Revolute(
         hinge_axis=(0.0, 0.0, 1.0),
-        hinge_point_m=(0.765, -0.20, 1.0),
+        hinge_point_m=(0.80, -0.20, 1.0),
         handle_radius_m=0.40,
         opening_range_rad=1.9,
         front_normal=(-1.0, 0.0, 0.0),
@@ -70,7 +70,7 @@ def microwave_door(breakaway_force_n: float = 15.0) -> Revolute:
     """
     return Revolute(
         hinge_axis=(0.0, 0.0, -1.0),
-        hinge_point_m=(0.77, 0.20, 1.10),
+        hinge_point_m=(0.80, 0.20, 1.10),
         handle_radius_m=0.35,
         opening_range_rad=1.75,
         front_normal=(-1.0, 0.0, 0.0),

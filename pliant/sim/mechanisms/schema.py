@@ -23,6 +23,9 @@ _TYPES: dict[str, type[Prismatic] | type[Revolute]] = {
 }
 
 
+_FLAGS = ("plinth", "pushed")  # the keys that take true or false
+
+
 def _required(cls: type[Prismatic] | type[Revolute]) -> list[str]:
     return [
         f.name
@@ -59,7 +62,7 @@ def mechanism_from_dict(data: Mapping[str, object], source: str = "mechanism") -
             raise ParameterError(f"{source}: missing required key '{key}' for type = '{kind}'")
     values = {key: value for key, value in data.items() if key not in ("type", "latch")}
     for key, value in values.items():
-        if isinstance(value, bool) and key != "plinth":
+        if isinstance(value, bool) and key not in _FLAGS:
             raise ParameterError(f"{source}: {key} must be a number, got {value!r}")
     if "latch" in data:
         table = data["latch"]
