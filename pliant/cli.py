@@ -51,7 +51,7 @@ from pliant.sim.render import (
     launch_viewer,
     trial_camera,
 )
-from pliant.sim.stance import PlacementError
+from pliant.sim.stance import APPROACHES, Placement, PlacementError
 from pliant.sim.world import ENCODER_GEAR_RATIO, World
 
 VIDEO_FPS = 30
@@ -101,6 +101,24 @@ def _mechanism(target: str) -> Mechanism:
         _fail(f"cannot read {target}: {error.strerror}", 2)
     except ValueError as error:  # ParameterError included
         _fail(str(error), 2)
+
+
+def _vector_option(flag: str, text: str) -> list[float]:
+    """A vector option 'x,y,z'; one line and exit 2 otherwise."""
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        _fail(f"{flag} must be three numbers 'x,y,z', got {text!r}", 2)
+    if len(values) != 3:
+        _fail(f"{flag} must be three numbers 'x,y,z', got {text!r}", 2)
+    return values
+
+
+def _goal_option(mechanism: Mechanism, goal: float | None) -> float | None:
+    """``--goal`` in joint units: metres for a slide, degrees (converted) for a hinge."""
+    if goal is None or isinstance(mechanism, Prismatic):
+        return goal
+    return math.radians(goal)
 
 
 def _world(spec: TrialSpec) -> World:
@@ -190,22 +208,77 @@ def run(
     ] = Path("results/run"),
     time_limit: Annotated[
         float | None,
-        typer.Option("--time-limit", hidden=True, help="Simulated time allowed [s]."),
+        typer.Option(
+            "--time-limit",
+            help="Simulated time allowed [s].",
+            show_default="twice the path at v_d, plus 20 s",
+        ),
     ] = None,
+    d0_error_deg: Annotated[
+        float,
+        typer.Option(
+            "--d0-error-deg", help="Angle of d0 from the true initial opening direction [°]."
+        ),
+    ] = 45.0,
+    d0_roll_deg: Annotated[
+        float,
+        typer.Option(
+            "--d0-roll-deg",
+            help="Which way d0 errs, about the opening direction (0: downward) [°].",
+        ),
+    ] = 0.0,
+    d0: Annotated[
+        str | None,
+        typer.Option(
+            help="An explicit d0 'x,y,z' (world), instead of --d0-error-deg/--d0-roll-deg.",
+            show_default=False,
+        ),
+    ] = None,
+    goal: Annotated[
+        float | None,
+        typer.Option(
+            help="Opening that counts as opened: [m] for a slide, [°] for a hinge.",
+            show_default="the mechanism's goal",
+        ),
+    ] = None,
+    forward: Annotated[
+        float, typer.Option(help="Stance offset towards the device [m], within ±0.3.")
+    ] = 0.0,
+    lateral: Annotated[
+        float, typer.Option(help="Stance offset to the robot's left [m], within ±0.3.")
+    ] = 0.0,
+    yaw_deg: Annotated[
+        float, typer.Option("--yaw-deg", help="Extra heading of the stance [°], within ±45.")
+    ] = 0.0,
+    approach: Annotated[
+        str,
+        typer.Option(help=f"How the hand comes to the handle: {', '.join(APPROACHES)} or auto."),
+    ] = "auto",
 ) -> None:
-    """Run one trial on a preset or a TOML mechanism and report its outcome and forces."""
+    """Run one trial on a preset or a TOML mechanism and report its outcome and forces.
+
+    The start is checked as the suites check it: a stance that cannot reach the handle, starts
+    a joint on its limit, touching something or with the arm too close to the body exits 2
+    with the constraint that failed.
+    """
     mechanism = _mechanism(target)
     try:
         spec = TrialSpec(
             mechanism,
+            placement=Placement(forward, lateral, math.radians(yaw_deg)),
             v_d_m_s=v_d,
             window_s=t_ma,
+            d0_error_rad=math.radians(d0_error_deg),
+            d0_roll_rad=math.radians(d0_roll_deg),
+            d0=None if d0 is None else _vector_option("--d0", d0),
             method=method,
             project=projection,
             seed=seed,
+            goal=_goal_option(mechanism, goal),
             time_limit_s=time_limit,
             fixed_base=fixed_base,
             encoder_gear_ratio=encoder_gear,
+            approach=approach,
         )
     except ValueError as error:  # ParameterError included
         _fail(str(error), 2)

@@ -5,12 +5,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
-from pliant.control.kinematics import Kinematics
+from pliant.control.kinematics import Distances, Kinematics
+from pliant.control.limits import CollisionAvoidanceLimit, CollisionAvoidanceParams
 from pliant.errors import ParameterError
 from tests.control.serial_chain import (
     ARM_COMFORT,
@@ -389,3 +390,316 @@ def test_params_are_frozen_and_read_only():
 def test_bad_dt_raises(dt):
     with pytest.raises(ValueError, match="dt"):
         WholeBodyIK(PARAMS).solve(ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), dt)
+
+
+# --- platform control: base follow, collision damper (Sec. II-D) ------------------------------
+
+COLLISION = CollisionAvoidanceParams(
+    min_distance_m=0.01, detection_distance_m=0.05, approach_speed_m_s=0.1, repulsion_gain_1_s=2.0
+)
+ROWS_ONLY = dataclasses.replace(COLLISION, repulsion_gain_1_s=0.0)
+ROW_SLOPE = 0.1 / (0.05 - 0.01)  # ξ / (d_i − d_s) [1/s]
+NULL_ONLY = dataclasses.replace(PARAMS, posture_gain_1_s=0.0, limit_gain_1_s=0.0)
+HAND_IN_BASE = np.array([0.70, -0.15])  # away from the comfort posture's (0.845, 0)
+
+
+def fake_pairs(d, J) -> Distances:
+    """Pairs ("a0", "b0"), ... at distances d (m,) [m] whose rates are J (m, n) q̇."""
+    d = np.atleast_1d(np.asarray(d, dtype=float))
+    J = np.atleast_2d(np.asarray(J, dtype=float))
+    return Distances(d, J, tuple((f"a{i}", f"b{i}") for i in range(len(d))))
+
+
+def unit_row(index: int, n: int = 10) -> np.ndarray:
+    row = np.zeros(n)
+    row[index] = 1.0
+    return row
+
+
+def hand_in_base(q: np.ndarray) -> np.ndarray:
+    """(2,) the hand's (x, y) in the frame of the base at q [m]."""
+    p = ROBOT.evaluate(q).p_world_hand[:2] - q[:2]
+    c, s = math.cos(q[2]), math.sin(q[2])
+    return np.array([c * p[0] + s * p[1], -s * p[0] + c * p[1]])
+
+
+def test_without_follow_or_pairs_the_new_options_change_nothing():
+    q = near_comfort(np.array([0.3, -0.2, 0.4]), np.full(7, 0.2))
+    kin = ROBOT.evaluate(q)
+    twist = np.array([0.05, -0.02, 0.01, 0.0, 0.1, 0.0])
+    plain = WholeBodyIK(PARAMS).solve(kin, q, twist, DT)
+    assert WholeBodyIK(PARAMS).detection_distance_m is None
+    damper = WholeBodyIK(dataclasses.replace(PARAMS, collision=COLLISION))
+    assert damper.detection_distance_m == 0.05
+    far = damper.solve(kin, q, twist, DT, fake_pairs([0.05, 0.3], [unit_row(0), unit_row(5)]))
+    np.testing.assert_array_equal(far.qdot, plain.qdot)  # pairs at or beyond d_i: no effect
+    assert far.active_rows == 0 and plain.active_rows == 0
+    none = damper.solve(kin, q, twist, DT, fake_pairs(np.zeros(0), np.zeros((0, 10))))
+    np.testing.assert_array_equal(none.qdot, plain.qdot)
+
+
+@settings(max_examples=150)
+@given(
+    base_poses,
+    arm_offsets,
+    arrays(np.float64, 2, elements=st.floats(-0.25, 0.25)),
+    arrays(np.float64, 10, elements=st.floats(-1.0, 1.0)).filter(
+        lambda row: np.linalg.norm(row) > 0.1
+    ),
+    st.floats(0.011, 0.049),
+)
+def test_base_follow_and_repulsion_never_move_the_hand(base, offset, shift, row, d):
+    """Sec. II-D, "base motion must not move the hand": with a zero twist, the base follow and
+    the collision repulsion act in the null space, J q̇ = 0, while the base moves."""
+    q = near_comfort(base, offset)
+    kin = ROBOT.evaluate(q)
+    target = hand_in_base(q) + shift
+    assume(np.hypot(*target) > 0.3 and np.linalg.norm(shift) > 0.05)  # the follow asks much
+    # A pair the null space can separate (else an active row may make the hand yield, below).
+    N = np.eye(10) - np.linalg.pinv(kin.J_world) @ kin.J_world  # (10, 10)
+    assume(np.linalg.norm(N @ row) > 0.3 * np.linalg.norm(row))
+    params = dataclasses.replace(NULL_ONLY, hand_in_base_m=target, collision=COLLISION)
+    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT, fake_pairs([d], [row]))
+    assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
+    assert np.linalg.norm(sol.qdot[:3]) > 1e-3  # the base moves
+    assert not sol.saturated.any()
+
+
+@settings(max_examples=150)
+@given(
+    base_poses,
+    arm_offsets,
+    arrays(np.float64, 10, elements=st.floats(-1.0, 1.0)).filter(
+        lambda row: np.linalg.norm(row) > 0.1
+    ),
+    st.floats(0.01, 0.049),
+)
+def test_repulsion_alone_separates_the_pair_in_the_null_space(base, offset, row, d):
+    q = near_comfort(base, offset)
+    kin = ROBOT.evaluate(q)
+    params = dataclasses.replace(NULL_ONLY, collision=COLLISION)
+    pairs = fake_pairs([d], [row])
+    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT, pairs)
+    assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
+    assert row @ sol.qdot >= -1e-9  # the pair never closes
+    assert sol.active_rows == 0  # d ≥ d_s: the push alone keeps the row
+    # q̇ is the repulsion, clipped to ±q̇_max/2, projected into the null space (W = I).
+    push = CollisionAvoidanceLimit(COLLISION).repulsion(pairs)
+    half = 0.5 * params.qdot_max
+    N = np.eye(10) - np.linalg.pinv(kin.J_world) @ kin.J_world  # (10, 10)
+    np.testing.assert_allclose(sol.qdot, N @ np.clip(push, -half, half), atol=1e-6)
+    if np.all(np.abs(push) < half):  # unclipped: ḋ = k_r (d_i − d) |N row|² / |row|²
+        free = np.linalg.norm(N @ row) ** 2 / np.linalg.norm(row) ** 2
+        assert row @ sol.qdot == pytest.approx(2.0 * (0.05 - d) * free, rel=1e-4, abs=1e-9)
+
+
+@pytest.mark.parametrize(("posture_gain", "remaining"), [(0.0, 0.1), (1.0, 0.5)])
+def test_base_follow_brings_the_hand_to_its_place_in_the_base_frame(posture_gain, remaining):
+    """Zero twist: the base drives towards the pose with the hand at ``hand_in_base_m``; the arm
+    keeps the hand where it is. With the posture pull the two settle on a compromise."""
+    params = dataclasses.replace(
+        PARAMS,
+        joint_weights=[20.0] * 3 + [1.0] * 7,  # as the controller's: the arm takes the task
+        hand_in_base_m=HAND_IN_BASE,
+        base_follow_gain_1_s=2.0,
+        posture_gain_1_s=posture_gain,
+    )
+    q0 = Q_COMFORT.copy()
+    start = ROBOT.evaluate(q0)
+    error_0 = np.linalg.norm(hand_in_base(q0) - HAND_IN_BASE)
+    assert error_0 > 0.2
+    q = integrate(params, ROBOT, q0, np.zeros(6), 3.0, dt=2e-3)
+    end = ROBOT.evaluate(q)
+    assert np.linalg.norm(end.p_world_hand - start.p_world_hand) < 1e-3  # the hand stays put
+    assert np.linalg.norm(rotation_log(end.R_world_hand @ start.R_world_hand.T)) < 1e-3
+    assert np.linalg.norm(hand_in_base(q) - HAND_IN_BASE) < remaining * error_0  # base went there
+    assert np.linalg.norm(q[:2] - q0[:2]) > 0.05
+    # Without the follow, at comfort, nothing moves.
+    rest = integrate(dataclasses.replace(params, hand_in_base_m=None), ROBOT, q0, np.zeros(6), 0.1)
+    np.testing.assert_allclose(rest, q0, atol=1e-12)
+
+
+def test_base_follow_turns_the_base_towards_the_hand():
+    """Only a heading error: the base turns about the hand, which stays put."""
+    q = Q_COMFORT.copy()
+    place = hand_in_base(q)
+    angle = 0.3
+    target = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    params = dataclasses.replace(NULL_ONLY, hand_in_base_m=target @ place)
+    kin = ROBOT.evaluate(q)
+    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT)
+    # The hand must appear 0.3 rad further left: the base turns right (ψ̇ < 0).
+    assert sol.qdot[2] < -0.05
+    assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
+
+
+# --- inequality rows (self-collision damper) -------------------------------------------------
+
+
+def _rows_params(**changes) -> WholeBodyIKParams:
+    return dataclasses.replace(NULL_ONLY, collision=ROWS_ONLY, **changes)
+
+
+ROW_TWIST = np.array([-0.1, 0.05, 0.02, 0.1, 0.0, -0.1])
+
+
+def test_a_violated_row_is_met_and_the_task_kept():
+    """A pair whose distance is the base's x: the base may back off at most ξ(d − d_s)/(d_i − d_s);
+    the arm takes over the rest of the twist."""
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    ik = WholeBodyIK(_rows_params())
+    row = unit_row(0)
+    free = ik.solve(kin, q, ROW_TWIST, DT, fake_pairs([0.2], [row]))
+    h = ROW_SLOPE * (0.02 - 0.01)  # 0.025 m/s at d = 2 cm
+    assert -free.qdot[0] > h + 0.01  # unconstrained, the base backs off faster than allowed
+    assert free.active_rows == 0
+    # The binding pair between a far pair (no row) and a slack near one (a row, not enforced).
+    pairs = fake_pairs([0.3, 0.045, 0.02], [-row, unit_row(1), row])
+    sol = ik.solve(kin, q, ROW_TWIST, DT, pairs)
+    assert sol.active_rows == 1
+    assert -row @ sol.qdot <= h + 1e-9  # G q̇ ≤ h
+    assert -row @ sol.qdot == pytest.approx(h, abs=1e-9)  # held on the row, not beyond
+    assert np.linalg.norm(sol.twist_error) < 1e-6  # the arm does the rest
+    assert sol.scale == 1.0 and not sol.saturated.any()
+    assert -sol.qdot[1] <= ROW_SLOPE * (0.045 - 0.01)  # the slack row holds too
+
+
+def test_active_rows_counts_the_rows_enforced():
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    ik = WholeBodyIK(_rows_params())
+    # Base x and base y may not decrease at all (d = d_s), a third pair only far off.
+    pairs = fake_pairs([0.01, 0.01, 0.3], [unit_row(0), unit_row(1), -unit_row(0)])
+    twist = np.array([-0.1, -0.1, 0.0, 0.0, 0.0, 0.0])
+    sol = ik.solve(kin, q, twist, DT, pairs)
+    assert sol.active_rows == 2
+    assert sol.qdot[0] >= -1e-9 and sol.qdot[1] >= -1e-9
+    assert np.linalg.norm(sol.twist_error) < 1e-6
+    one = ik.solve(kin, q, np.array([-0.1, 0.3, 0.0, 0.0, 0.0, 0.0]), DT, pairs)
+    assert one.active_rows == 1 and one.qdot[0] >= -1e-9 and one.qdot[1] > 0.0
+    assert np.linalg.norm(one.twist_error) < 1e-6
+
+
+def test_a_row_below_the_safety_distance_pushes_the_pair_apart():
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    sol = WholeBodyIK(_rows_params()).solve(
+        kin, q, np.zeros(6), DT, fake_pairs([0.005], [unit_row(0)])
+    )
+    assert sol.active_rows == 1
+    assert sol.qdot[0] == pytest.approx(ROW_SLOPE * 0.005, abs=1e-9)  # separates at −h
+    assert np.linalg.norm(sol.twist_error) < 1e-6
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="bug: step 5 scales q̇ uniformly after the rows; a row with h < 0 (a pair below "
+    "min_distance_m, which must separate at −h) is then violated: the separation slows by the "
+    "velocity scale",
+)
+def test_rows_hold_after_the_velocity_scaling():
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    fast = np.array([-3.0, 2.0, 0.0, 0.0, 0.0, 0.0])
+    sol = WholeBodyIK(_rows_params()).solve(kin, q, fast, DT, fake_pairs([0.005], [unit_row(0)]))
+    assert sol.scale < 1.0
+    assert -sol.qdot[0] <= ROW_SLOPE * (0.005 - 0.01) + 1e-9
+
+
+@pytest.mark.parametrize(("joint", "side"), [(4, -1.0), (6, 1.0), (8, 1.0)])
+def test_rows_and_a_joint_at_its_limit_together(joint, side):
+    params = _rows_params(qdot_max=1e9, base_speed_max_m_s=1e9, base_yaw_rate_max_rad_s=1e9)
+    q = Q_COMFORT.copy()
+    q[joint] = params.q_upper[joint] if side > 0 else params.q_lower[joint]
+    kin = ROBOT.evaluate(q)
+    twist = side * 0.2 * kin.J_world[:, joint] + np.array([-0.05, 0.0, 0.0, 0.0, 0.0, 0.0])
+    ik = WholeBodyIK(params)
+    row = unit_row(0)
+    free = ik.solve(kin, q, twist, DT, fake_pairs([0.3], [row]))
+    assert free.saturated[joint]  # the joint limit alone acts
+    assert -free.qdot[0] > 1e-3  # and the base backs off
+    sol = ik.solve(kin, q, twist, DT, fake_pairs([0.01], [row]))  # d = d_s: no backing off
+    assert sol.saturated[joint] and sol.qdot[joint] == 0.0
+    assert sol.active_rows == 1
+    assert sol.qdot[0] >= -1e-8  # (the held joint costs the row solve some accuracy)
+    q_next = q + sol.qdot * DT
+    assert np.all(q_next[3:] >= ARM_LOWER - 1e-12) and np.all(q_next[3:] <= ARM_UPPER + 1e-12)
+    assert np.linalg.norm(sol.twist_error) < 1e-4 * np.linalg.norm(twist)
+
+
+def test_a_row_against_the_task_makes_the_task_yield_never_the_row():
+    """A pair whose distance grows with the hand's x: the hand may approach at most at h."""
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    row = kin.J_world[0].copy()  # ḋ = v_x of the hand
+    h = ROW_SLOPE * (0.02 - 0.01)
+    sol = WholeBodyIK(_rows_params()).solve(kin, q, ROW_TWIST, DT, fake_pairs([0.02], [row]))
+    assert sol.active_rows == 1
+    assert -row @ sol.qdot <= h + 1e-8  # the row holds (to 3e-9 here: μ of the row solve)
+    assert sol.twist_error[0] == pytest.approx(-h - ROW_TWIST[0], abs=1e-6)  # v_x = −h, not −0.1
+    # The other directions are still tracked (within the singularity damping, see below).
+    assert np.linalg.norm(sol.twist_error[1:]) < 0.01 * np.linalg.norm(ROW_TWIST)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="bug: a row in the task's row space (e.g. any hand-vs-floor pair) makes J P singular, "
+    "which trips the singularity damping λ_max of step 3: the hand then also yields in the "
+    "directions the row does not take (~0.2 % here, 5-7 % of v on the MuJoCo robot)",
+)
+def test_a_row_against_the_task_takes_only_its_own_direction():
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    row = kin.J_world[0].copy()
+    sol = WholeBodyIK(_rows_params()).solve(kin, q, ROW_TWIST, DT, fake_pairs([0.02], [row]))
+    assert np.linalg.norm(sol.twist_error[1:]) < 1e-4 * np.linalg.norm(ROW_TWIST)
+
+
+@given(base_poses, arm_offsets, twists(0.3, 0.5), st.floats(-0.01, 0.049))
+def test_a_random_row_always_holds(base, offset, twist, d):
+    q = near_comfort(base, offset)
+    kin = ROBOT.evaluate(q)
+    row = np.sin(np.arange(10.0) + base[0])  # a dense row, different per example
+    params = dataclasses.replace(PARAMS, collision=COLLISION)
+    sol = WholeBodyIK(params).solve(kin, q, twist, DT, fake_pairs([d], [row]))
+    assert np.all(np.isfinite(sol.qdot))
+    if sol.scale == 1.0 or d >= 0.01:  # (scaling breaks h < 0 rows: the xfail above)
+        assert -row @ sol.qdot <= ROW_SLOPE * (d - 0.01) + 1e-9
+
+
+def test_solve_needs_the_distances_when_there_is_a_damper():
+    ik = WholeBodyIK(dataclasses.replace(PARAMS, collision=COLLISION))
+    with pytest.raises(ParameterError, match="distances"):
+        ik.solve(ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), DT)
+    # Without a damper, distances are ignored.
+    sol = WholeBodyIK(PARAMS).solve(
+        ROBOT.evaluate(Q_COMFORT), Q_COMFORT, np.zeros(6), DT, fake_pairs([0.0], [unit_row(0)])
+    )
+    assert sol.active_rows == 0
+
+
+@pytest.mark.parametrize(
+    ("changes", "name"),
+    [
+        ({"hand_in_base_m": (0.03, 0.03)}, "hand_in_base_m"),  # 4.2 cm from the centre
+        ({"hand_in_base_m": (0.0, 0.0)}, "hand_in_base_m"),
+        ({"hand_in_base_m": (0.7, 0.0, 0.0)}, "hand_in_base_m"),
+        ({"hand_in_base_m": (math.nan, 0.0)}, "hand_in_base_m"),
+        ({"hand_in_base_m": (0.7, 0.0), "base_follow_gain_1_s": -1.0}, "base_follow_gain_1_s"),
+        ({"collision": 0.05}, "collision"),
+        ({"collision": {"min_distance_m": 0.01}}, "collision"),
+    ],
+)
+def test_bad_platform_params_raise_naming_them(changes, name):
+    with pytest.raises(ParameterError, match=name):
+        dataclasses.replace(PARAMS, **changes)
+
+
+def test_hand_in_base_needs_a_mobile_base():
+    with pytest.raises(ParameterError, match=r"hand_in_base_m.*n_base = 3"):
+        dataclasses.replace(ARM_PARAMS, hand_in_base_m=(0.7, 0.0))
+    ok = dataclasses.replace(PARAMS, hand_in_base_m=[0.05, 0.0], collision=COLLISION)
+    np.testing.assert_array_equal(ok.hand_in_base_m, [0.05, 0.0])
+    assert not ok.hand_in_base_m.flags.writeable
+    assert ok.collision is COLLISION
