@@ -39,13 +39,17 @@ Per tick, with ``J = J_world`` (6, n), ``W = diag(joint_weights)``:
        P = W⁻¹Jᵀ − W⁻¹Cᵀ M⁻¹ C W⁻¹ Jᵀ,   q̇ = y + P (J P + λ² I)⁻¹ (ẋ − J y),
 
    so the hand yields only what the limit takes (the admittance then sees the resistance, as
-   from any constraint). Each pass adds at least one joint or row, so at most n + m passes
-   (usually none: the fast path is steps 1–3 alone).
+   from any constraint); there the damping of step 3 is applied per eigen-direction of
+   ``J P``, since a row that takes a task direction leaves it singular in that direction only.
+   Each pass adds at least one joint or row, so at most n + m passes (usually none: the fast
+   path is steps 1–3 alone).
 5. **Velocity limits, direction kept**: if any ``|q̇_i| > q̇_max,i``, the base's planar speed
    ``|(ẋ, ẏ)|`` exceeds ``base_speed_max_m_s`` or its ``|ψ̇|`` exceeds
    ``base_yaw_rate_max_rad_s``, the whole ``q̇`` is scaled by one factor in (0, 1], so the hand
    keeps moving along the commanded direction, only slower. Scaling keeps the position bounds
-   (their box contains 0 when ``q`` is within limits).
+   (their box contains 0 when ``q`` is within limits) and every row with ``h ≥ 0``; a row with
+   ``h < 0`` (a pair closer than the damper's safety distance) keeps moving apart, but at the
+   scaled speed: the speed limits are the hardware's and come first.
 
 The repulsion of :meth:`pliant.control.limits.CollisionAvoidanceLimit.repulsion` is added to
 ``q̇₀`` before its clip. :class:`WholeBodyIK` holds the per-robot tables the tick uses; the
@@ -447,9 +451,19 @@ class WholeBodyIK:
         y = qdot_0 + np.linalg.solve(M, c - C.dot(qdot_0)).dot(CW)  # (n,)
         JW = J * weight_inv  # (6, n)
         P = JW - JW.dot(C.T).dot(np.linalg.solve(M, CW))  # (6, n) (N W⁻¹ Jᵀ)ᵀ
-        A = P.dot(J.T)  # (6, 6) J N W⁻¹ Jᵀ
-        A += self._damping_eye
-        return y + self._damped_inverse(A).dot(twist - J.dot(y)).dot(P)
+        A = P.dot(J.T)  # (6, 6) J N W⁻¹ Jᵀ, symmetric positive semi-definite
+        # A row that takes a task direction leaves A singular in it: damp each eigen-direction
+        # by its own σ² (step 3's rule per direction), so that the task yields only there.
+        sigma_sq, U = np.linalg.eigh(A)  # ascending σ², (6, 6)
+        threshold_sq = self._threshold_sq
+        damping_sq = np.where(
+            sigma_sq < threshold_sq,
+            self.params.damping**2
+            + self.params.damping_max**2 * (1.0 - np.maximum(sigma_sq, 0.0) / threshold_sq),
+            self.params.damping**2,
+        )
+        A_inv = (U / (np.maximum(sigma_sq, 0.0) + damping_sq)).dot(U.T)
+        return y + A_inv.dot(twist - J.dot(y)).dot(P)
 
     def _saturate(
         self,

@@ -22,6 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from pliant.control import checks
+from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
 from pliant.control.supervisor import Status, SupervisorParams
 from pliant.errors import ParameterError
@@ -29,6 +30,7 @@ from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
+from pliant.sim.mechanisms import goal as mechanism_goal
 from pliant.sim.robot import (
     GRASP_SITE,
     JOINTS,
@@ -36,7 +38,7 @@ from pliant.sim.robot import (
     SELF_COLLISION_PAIRS,
     robot_model,
 )
-from pliant.sim.stance import Placement
+from pliant.sim.stance import APPROACHES, Placement
 from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, World
 
 OUTCOMES = (
@@ -51,21 +53,12 @@ OUTCOMES = (
 )
 """Every outcome a trial can have; only ``opened`` is a success."""
 
-DRAWER_GOAL_FRACTION = 0.9  # drawers: 90 % of travel (Sec. III-C protocol of this project)
-DOOR_GOAL_RAD = math.radians(80.0)  # doors: 80°
 SAMPLE_EVERY = 10  # ticks between stored samples of the time series (100 Hz at 1 kHz)
 MOTION_START_M = 0.002  # handle travel that marks break-away, the start of the motion [m]
 CONVERGED_DEG = 5.0  # direction error counted as converged below this [deg]
 CONVERGED_HOLD_S = 1.0  # ... if it stays there for this long [s]
 JOINT_LIMIT_TOLERANCE_RAD = 0.01  # a measured arm joint beyond its range by more is a failure
 UNSTABLE_SPEED = 20.0  # any joint faster than this [m/s, rad/s] means the simulation blew up
-
-
-def default_goal(mechanism: Mechanism) -> float:
-    """Opening that counts as opened: 90 % of a drawer's travel [m], 80° for a door [rad]."""
-    if isinstance(mechanism, Prismatic):
-        return DRAWER_GOAL_FRACTION * mechanism.travel_m
-    return DOOR_GOAL_RAD
 
 
 def initial_direction(tangent: np.ndarray, error_rad: float, roll_rad: float) -> np.ndarray:
@@ -95,14 +88,20 @@ class TrialSpec:
         window_s: SMA window T_MA [s], in [0.05, 5].
         d0_error_rad: angle between d0 and the true initial opening direction [rad], [0, π/2).
         d0_roll_rad: direction of that error about the tangent (0 = downward) [rad].
+        d0: an explicit initial direction (3,), world, non-zero (normalised); None: the
+            error and roll above.
         method: a name in :data:`pliant.experiments.methods.METHODS` (default "gated", ours).
         project: eq. (3) on or off; None takes the method's own setting.
         seed: sensor noise seed.
-        goal: opening that counts as opened [m or rad]; None = :func:`default_goal`.
+        goal: opening that counts as opened [m or rad], up to the end stop; None = the
+            mechanism's own (:func:`pliant.sim.mechanisms.goal`: 90 % of a drawer's travel,
+            80° for a door, unless its spec says otherwise).
         time_limit_s: simulated time allowed [s]; None = 2 × path / v_d + 20 s.
         fixed_base: the arm alone does the work and the base stays put (Fig. 5).
         encoder_gear_ratio: motor turns per joint turn behind the arm's 4096-count encoders
             (1 = joint-side encoders); see :data:`pliant.sim.world.ENCODER_GEAR_RATIO`.
+        approach: how the hand comes to the handle, one of
+            :data:`pliant.sim.stance.APPROACHES` or ``auto`` (the first with a valid start).
     """
 
     mechanism: Mechanism
@@ -111,6 +110,7 @@ class TrialSpec:
     window_s: float = 0.5
     d0_error_rad: float = math.pi / 4
     d0_roll_rad: float = 0.0
+    d0: ArrayLike | None = None
     method: str = "gated"
     project: bool | None = None
     seed: int = 0
@@ -118,6 +118,7 @@ class TrialSpec:
     time_limit_s: float | None = None
     fixed_base: bool = False
     encoder_gear_ratio: float = ENCODER_GEAR_RATIO
+    approach: str = "auto"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -128,19 +129,23 @@ class TrialSpec:
             raise ParameterError(f"d0_error_rad must be in [0, π/2), got {self.d0_error_rad!r}")
         set_(self, "d0_error_rad", error)
         set_(self, "d0_roll_rad", checks.real("d0_roll_rad", self.d0_roll_rad))
+        if self.d0 is not None:
+            set_(self, "d0", checks.unit_vector("d0", self.d0))
+        if self.approach not in (*APPROACHES, "auto"):
+            raise ParameterError(
+                f"approach must be one of {', '.join(APPROACHES)} or auto, got {self.approach!r}"
+            )
         chosen = method(self.method)
         if self.project is None:
             set_(self, "project", chosen.project)
         for name in ("project", "fixed_base"):
             checks.flag(name, getattr(self, name))
-        goal = default_goal(self.mechanism) if self.goal is None else self.goal
-        set_(self, "goal", checks.positive("goal", goal))
+        prismatic = isinstance(self.mechanism, Prismatic)
+        end = self.mechanism.travel_m if prismatic else self.mechanism.opening_range_rad
+        goal = mechanism_goal(self.mechanism) if self.goal is None else self.goal
+        set_(self, "goal", checks.positive("goal", goal, end))
         if self.time_limit_s is None:
-            path = (
-                goal
-                if isinstance(self.mechanism, Prismatic)
-                else goal * self.mechanism.handle_radius_m
-            )
+            path = goal if prismatic else goal * self.mechanism.path_radius_m
             set_(self, "time_limit_s", 2.0 * path / self.v_d_m_s + 20.0)
         set_(self, "time_limit_s", checks.positive("time_limit_s", self.time_limit_s, 3600.0))
         gear = checks.real("encoder_gear_ratio", self.encoder_gear_ratio, 1.0, 1e4)
@@ -156,6 +161,7 @@ class TrialSpec:
             "window_s": self.window_s,
             "d0_error_deg": math.degrees(self.d0_error_rad),
             "d0_roll_deg": math.degrees(self.d0_roll_rad),
+            "d0": None if self.d0 is None else self.d0.tolist(),
             "method": self.method,
             "project": self.project,
             "seed": self.seed,
@@ -163,6 +169,7 @@ class TrialSpec:
             "time_limit_s": self.time_limit_s,
             "fixed_base": self.fixed_base,
             "encoder_gear_ratio": self.encoder_gear_ratio,
+            "approach": self.approach,
         }
 
 
@@ -219,7 +226,11 @@ class TrialResult:
 def build_world(spec: TrialSpec) -> World:
     """The world of ``spec`` (raises PlacementError if the arm cannot reach the handle)."""
     return World(
-        spec.mechanism, spec.placement, seed=spec.seed, encoder_gear_ratio=spec.encoder_gear_ratio
+        spec.mechanism,
+        spec.placement,
+        seed=spec.seed,
+        encoder_gear_ratio=spec.encoder_gear_ratio,
+        approach=spec.approach,
     )
 
 
@@ -252,7 +263,7 @@ def run_trial(
     if world is None:
         world = build_world(spec)
     t0 = world.truth().mechanism.t_world_handle
-    d0 = initial_direction(t0, spec.d0_error_rad, spec.d0_roll_rad)
+    d0 = initial_direction(t0, spec.d0_error_rad, spec.d0_roll_rad) if spec.d0 is None else spec.d0
     params = controller_params(
         world.model,
         spec.v_d_m_s,

@@ -37,7 +37,7 @@ from pliant.sim.mechanisms.presets import (
     translated,
 )
 from pliant.sim.mechanisms.schema import describe_mechanism, load_mechanism, mechanism_from_dict
-from pliant.sim.mechanisms.spec import PANEL_M, Latch, Mechanism, Prismatic, Revolute
+from pliant.sim.mechanisms.spec import PANEL_M, Latch, Mechanism, Prismatic, Revolute, goal
 from pliant.sim.mechanisms.state import MechanismState, mechanism_state
 
 __all__ = [
@@ -58,6 +58,7 @@ __all__ = [
     "cupboard_door",
     "describe_mechanism",
     "drawer",
+    "goal",
     "kitchen",
     "load_mechanism",
     "mechanism_from_dict",
