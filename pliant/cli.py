@@ -28,6 +28,7 @@ from rich.markup import escape
 
 from pliant.errors import ParameterError
 from pliant.experiments import journal
+from pliant.experiments.families import FAMILIES
 from pliant.experiments.methods import METHODS
 from pliant.experiments.protocol import (
     ABLATION_DIR,
@@ -40,8 +41,7 @@ from pliant.experiments.protocol import (
     summarize,
 )
 from pliant.experiments.runner import RunnerError
-from pliant.experiments.suites import SUITES, suite_description
-from pliant.experiments.suites import suite as suite_trials
+from pliant.experiments.suites import SUITES, suite_description, suite_trials
 from pliant.experiments.trial import TrialResult, TrialSpec, build_world, run_trial
 from pliant.sim.mechanisms import PRESETS, Mechanism, Prismatic, load_mechanism
 from pliant.sim.render import (
@@ -393,8 +393,15 @@ def bench(
         int | None,
         typer.Option(help="Only the suite's first N trials.", show_default="all"),
     ] = None,
+    families: Annotated[
+        str | None,
+        typer.Option(
+            help=f"Comma-separated families (docs/benchmark.md): {', '.join(FAMILIES)}.",
+            show_default="all of them",
+        ),
+    ] = None,
 ) -> None:
-    """Every method on a randomized suite of drawers and doors (docs/benchmark.md).
+    """Every method on a randomized suite of one-DoF mechanisms (docs/benchmark.md).
 
     Writes `OUT/METHOD/TRIAL.json` (and `.npz`) per trial, `OUT/summary.json`,
     `OUT/summary.md` and plots. Resumable: trials already journaled are skipped, so rerun the
@@ -407,10 +414,19 @@ def bench(
     try:
         names = None if methods is None else [name.strip() for name in methods.split(",")]
         chosen = benchmark.method_names(names)
+        picked = None if families is None else [name.strip() for name in families.split(",")]
         with console.status(f"drawing suite {suite} (a World per trial, to check its reach)"):
-            drawn = suite_trials(suite, trials)
-        described = suite_description(suite, len(drawn))
-        benchmark.run_bench(drawn, out, chosen, workers, scheduler=scheduler, suite=described)
+            drawn = suite_trials(suite, trials, picked)
+        described = suite_description(suite, len(drawn), picked)
+        benchmark.run_bench(
+            [(trial.name, trial.spec) for trial in drawn],
+            out,
+            chosen,
+            workers,
+            scheduler=scheduler,
+            suite=described,
+            redraws={trial.name: trial.redraws for trial in drawn},
+        )
         summary = benchmark.summarize_bench(out)
     except ParameterError as error:
         _fail(str(error), 2)

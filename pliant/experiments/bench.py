@@ -96,6 +96,7 @@ def run_bench(
     progress: bool = True,
     scheduler: str | None = None,
     suite: Mapping[str, Any] | None = None,
+    redraws: Mapping[str, Sequence[str]] | None = None,
 ) -> dict[str, Any]:
     """Run every trial for every method into the benchmark directory ``out_dir``, resumably.
 
@@ -108,6 +109,8 @@ def run_bench(
         progress: show a rich progress bar.
         scheduler: a Dask scheduler's address to run the trials on instead.
         suite: the suite's description, stored in the plan and the summary.
+        redraws: per trial name, the constraint of each draw its reachability refused
+            (:attr:`pliant.experiments.suites.SuiteTrial.redraws`), stored in the plan.
 
     Returns:
         As :func:`pliant.experiments.runner.run_trials`.
@@ -118,7 +121,12 @@ def run_bench(
     description = dict(suite or {})
     plan = Plan(
         out / PLAN_FILE,
-        {"suite": description, "methods": names, "trials": [name for name, _ in trials]},
+        {
+            "suite": description,
+            "methods": names,
+            "trials": [name for name, _ in trials],
+            "redraws": {name: list(found) for name, found in (redraws or {}).items()},
+        },
     )
     label = f"{description.get('name', out.name)} × {len(names)} methods"
     return run_trials(jobs, out, workers, progress, label, scheduler, plan)
@@ -244,6 +252,7 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
         "suite": plan.get("suite", {}),
         "methods": {},
         "projection": projection_effect(records),
+        "redraws": redraw_shares(plan.get("redraws", {}), trials),
         "failures": [],
     }
     for name, chosen in records.items():
@@ -272,6 +281,29 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     plot_success(summary, out / SUCCESS_PNG)
     plot_f_perp(records, out / F_PERP_PNG)
     return journal.json_ready(summary)
+
+
+def redraw_shares(
+    redraws: Mapping[str, Sequence[str]], trials: Sequence[str]
+) -> dict[str, dict[str, Any]]:
+    """Per family: how many of its planned trials were redrawn for reachability, the share,
+    and the constraints that refused the draws (:func:`pliant.experiments.suites.draw_trial`).
+    Empty when the plan has no record of the draws."""
+    if not redraws:
+        return {}
+    shares: dict[str, dict[str, Any]] = {}
+    for name in trials:
+        entry = shares.setdefault(
+            family_of(name), {"trials": 0, "redrawn": 0, "share": 0.0, "constraints": {}}
+        )
+        found = redraws.get(name, [])
+        entry["trials"] += 1
+        entry["redrawn"] += bool(found)
+        for constraint in found:
+            entry["constraints"][constraint] = entry["constraints"].get(constraint, 0) + 1
+    for entry in shares.values():
+        entry["share"] = entry["redrawn"] / entry["trials"]
+    return shares
 
 
 def _opened(stats: Mapping[str, Any]) -> str:
@@ -315,6 +347,18 @@ def markdown(summary: Mapping[str, Any]) -> str:
         for name, stats in methods.items():
             cells = [_opened(stats["families"][family]) for family in families]
             text += f"| {name} | " + " | ".join(cells) + " |\n"
+    redraws = summary.get("redraws")
+    if redraws:
+        text += (
+            "\nRedrawn for reachability (trials whose first draws gave no valid start):\n\n"
+            "| family | redrawn | refused draws by constraint |\n|---|---|---|\n"
+        )
+        for family, entry in redraws.items():
+            refused = ", ".join(f"{c} {n}" for c, n in sorted(entry["constraints"].items()))
+            text += (
+                f"| {family} | {entry['redrawn']}/{entry['trials']} ({entry['share']:.0%}) "
+                f"| {refused or '–'} |\n"
+            )
     projection = summary.get("projection")
     if projection and projection["trials"]:
         text += (

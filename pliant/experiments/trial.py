@@ -48,6 +48,7 @@ OUTCOMES = (
     "grasp_lost",
     "joint_limit",
     "collision",
+    "self_collision",
     "stalled",
     "unstable",
 )
@@ -314,9 +315,10 @@ def run_trial(
             break
         collisions = world.collisions()
         if collisions:
-            outcome, reason = (
-                "collision",
-                "robot touches " + ", ".join(f"{a}/{b}" for a, b in collisions[:3]),
+            own = world.collisions(itself=True)
+            outcome = "self_collision" if own else "collision"
+            reason = ("robot touches itself: " if own else "robot touches ") + ", ".join(
+                f"{a}/{b}" for a, b in (own or collisions)[:3]
             )
             break
         if _outside(q_arm.tolist(), lower, upper):

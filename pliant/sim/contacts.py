@@ -48,8 +48,11 @@ class RobotContacts:
         self._self_pairs = tuple((a, b) for a in arm_geoms for b in body_geoms)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points
 
-    def contacts(self, data: mujoco.MjData) -> tuple[tuple[str, str], ...]:
-        """Geom pairs in contact (``data.contact``) where the robot touches itself or anything."""
+    def contacts(
+        self, data: mujoco.MjData, itself: bool = False
+    ) -> tuple[tuple[str, str], ...]:
+        """Geom pairs in contact (``data.contact``) where the robot touches itself or anything
+        (``itself``: only where it touches itself)."""
         model, robot = self._model, self.robot_bodies
         if not data.ncon:  # the usual case, checked every tick
             return ()
@@ -57,7 +60,7 @@ class RobotContacts:
         for i in range(data.ncon):
             contact = data.contact[i]
             b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
-            if b1 in robot or b2 in robot:
+            if (b1 in robot and b2 in robot) if itself else (b1 in robot or b2 in robot):
                 pairs.append((model.geom(contact.geom1).name, model.geom(contact.geom2).name))
         return tuple(pairs)
 

@@ -427,9 +427,10 @@ class World:
         contact)."""
         return self._contacts.self_clearance_m(self.data)
 
-    def collisions(self) -> tuple[tuple[str, str], ...]:
-        """Geom pairs in contact where the robot touches itself or anything else."""
-        return self._contacts.contacts(self.data)
+    def collisions(self, itself: bool = False) -> tuple[tuple[str, str], ...]:
+        """Geom pairs in contact where the robot touches itself or anything else (``itself``:
+        only where it touches itself)."""
+        return self._contacts.contacts(self.data, itself)
 
     def sensor_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact F/T sensor pose (p (3,), R (3, 3)) in the world, for tests and tools."""
