@@ -34,12 +34,17 @@ from typing import Any
 import numpy as np
 
 from pliant.errors import ParameterError
-from pliant.sim.mechanisms import Latch, Mechanism, Prismatic, Revolute
+from pliant.sim.mechanisms import PANEL_M, Latch, Mechanism, Prismatic, Revolute
 
 FRONT_X_M = 0.80
 """x of every device's front plane [m] (the presets'); fronts face -x, the robot."""
 
 GRAVITY_M_S2 = 9.81
+
+PUSHED_CLEARANCE_M = 0.12
+"""Room a pushed device leaves around the moving part inside its carcass, on the sides the hand
+passes [m]: the hand follows the handle in, and a carcass fitted to the drawer or leaf would
+leave it no room (the gripper is 9 cm wide)."""
 
 Range = tuple[float, float]
 
@@ -113,25 +118,34 @@ class DrawerFamily:
         handle_z = _uniform(rng, self.handle_z_m)
         # the box's bottom at least 3 cm above the floor
         height = min(_uniform(rng, self.height_m), 2.0 * (handle_z - 0.03) - 0.04)
-        front = -out
-        front = np.cross(bar, np.cross(front, bar))  # the front normal made perpendicular
+        handle = np.array([FRONT_X_M - standoff, 0.0, handle_z])
+        depth, width = travel + _uniform(rng, self.depth_extra_m), _uniform(rng, self.width_m)
+        carcass: dict[str, Any] = {}
+        if self.pushed:  # a recess around the drawer, as deep as the drawer goes in
+            c, gap = PUSHED_CLEARANCE_M, 0.002
+            size = np.array(
+                [depth + travel + gap, width + 2 * (PANEL_M + c), height + 2 * (PANEL_M + c)]
+            )
+            R = np.column_stack([-out, bar, np.cross(-out, bar)])
+            carcass = {
+                "carcass_size_m": size,
+                "carcass_center_m": handle
+                + R @ np.array([standoff + PANEL_M + gap + size[0] / 2, 0, 0]),
+            }
         return Prismatic(
             axis=-out if self.pushed else out,
             front_normal=out,
-            handle_position_m=(FRONT_X_M - standoff, 0.0, handle_z),
+            handle_position_m=handle,
             travel_m=travel,
             mass_kg=_uniform(rng, self.mass_kg),
             friction_n=_uniform(rng, self.friction_n),
             damping_n_s_m=_uniform(rng, self.damping_n_s_m),
             latch=COMMON.latch(rng, self.latch_zone_m),
             handle_bar_axis=bar,
-            box_size_m=(
-                travel + _uniform(rng, self.depth_extra_m),
-                _uniform(rng, self.width_m),
-                height,
-            ),
+            box_size_m=(depth, width, height),
             handle_length_m=_uniform(rng, COMMON.handle_length_m),
             handle_standoff_m=standoff,
+            **carcass,
         )
 
 
@@ -181,6 +195,13 @@ class DoorFamily:
         # the leaf's centre relative to the handle, along the axis (-z for a left door)
         axial = float((bottom + height / 2.0 - handle_z) * axis[2])
         hinge = np.array([FRONT_X_M, 0.0, handle_z]) - radius * u
+        carcass: dict[str, Any] = {}
+        if self.pushed:  # a cupboard wider than the leaf on the handle side, deep for the swing
+            c = PUSHED_CLEARANCE_M
+            size = np.array([width + c, width + 2 * PANEL_M + c, height + 2 * PANEL_M])
+            R = np.column_stack([-front_normal, u, axis])
+            centre = np.array([offset + thickness + 0.002 + size[0] / 2, width / 2 + c / 2, axial])
+            carcass = {"carcass_size_m": size, "carcass_center_m": hinge + R @ centre}
         return Revolute(
             hinge_axis=axis,
             hinge_point_m=hinge,
@@ -198,6 +219,7 @@ class DoorFamily:
             leaf_axial_offset_m=axial,
             handle_length_m=_uniform(rng, COMMON.handle_length_m),
             handle_standoff_m=standoff,
+            **carcass,
         )
 
 
@@ -336,7 +358,7 @@ FAMILIES: dict[str, Family] = {
         HorizontalHingeFamily(
             "flap",
             kind="top",
-            hinge_z_m=(1.00, 1.45),
+            hinge_z_m=(0.90, 1.35),
             radius_m=(0.25, 0.45),
             mass_kg=None,
             length_m=(0.40, 0.90),

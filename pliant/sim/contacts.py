@@ -48,9 +48,7 @@ class RobotContacts:
         self._self_pairs = tuple((a, b) for a in arm_geoms for b in body_geoms)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points
 
-    def contacts(
-        self, data: mujoco.MjData, itself: bool = False
-    ) -> tuple[tuple[str, str], ...]:
+    def contacts(self, data: mujoco.MjData, itself: bool = False) -> tuple[tuple[str, str], ...]:
         """Geom pairs in contact (``data.contact``) where the robot touches itself or anything
         (``itself``: only where it touches itself)."""
         model, robot = self._model, self.robot_bodies

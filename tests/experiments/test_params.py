@@ -13,24 +13,28 @@ from pliant.control.controller import ControllerParams, WholeBodyController
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.errors import ParameterError
+from pliant.control.limits import CollisionAvoidanceParams
 from pliant.experiments.params import (
-    ARM_D_GAIN,
-    ARM_P_GAIN,
-    ARM_QDOT_MAX,
+    BASE_FOLLOW_GAIN_1_S,
     BASE_QDOT_MAX,
     BASE_WEIGHT,
+    HAND_IN_BASE_M,
+    LIFT_WEIGHT,
+    MANIPULATOR_D_GAIN,
+    MANIPULATOR_P_GAIN,
+    MANIPULATOR_QDOT_MAX,
     controller_params,
 )
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import cupboard_door, drawer
 from pliant.sim.robot import (
-    ARM_ACTUATORS,
-    ARM_JOINTS,
     FT_SITE,
     GRASP_SITE,
     GRIPPER_BODY,
     JOINTS,
-    Q_ARM_READY,
+    MANIPULATOR_ACTUATORS,
+    MANIPULATOR_JOINTS,
+    Q_READY,
     robot_model,
 )
 from pliant.sim.world import N_BASE, World
@@ -80,28 +84,47 @@ def test_whole_body_params_for_the_simulated_robot(world: World, source: str) ->
     model = robot_model() if source == "robot" else world.model
     params = controller_params(model, V_D, DIRECTION)
     assert isinstance(params, ControllerParams)
-    assert params.ik.n_joints == len(JOINTS) == 10 and params.ik.n_base == N_BASE == 3
-    assert params.joint_pd.n_joints == len(ARM_JOINTS) == 7
+    assert params.ik.n_joints == len(JOINTS) == 11 and params.ik.n_base == N_BASE == 3
+    assert params.joint_pd.n_joints == len(MANIPULATOR_JOINTS) == 8  # lift and arm
     lower, upper = limits(model, JOINTS)
     np.testing.assert_array_equal(params.ik.q_lower, lower)
     np.testing.assert_array_equal(params.ik.q_upper, upper)
     assert np.all(np.isinf(lower[:2])) and np.all(np.isfinite(lower[3:]))  # base x, y free
-    np.testing.assert_array_equal(params.ik.qdot_max, [*BASE_QDOT_MAX, *[ARM_QDOT_MAX] * 7])
+    np.testing.assert_array_equal(params.ik.qdot_max, [*BASE_QDOT_MAX, *MANIPULATOR_QDOT_MAX])
+    assert MANIPULATOR_QDOT_MAX == (0.15, *(1.5,) * 7)  # the lift [m/s], the arm [rad/s]
     assert params.ik.base_speed_max_m_s == BASE_QDOT_MAX[0]
     assert params.ik.base_yaw_rate_max_rad_s == BASE_QDOT_MAX[2]
-    np.testing.assert_array_equal(params.ik.weight_inv, [1 / BASE_WEIGHT] * 3 + [1.0] * 7)
-    np.testing.assert_array_equal(params.ik.q_comfort_arm, Q_ARM_READY)
+    np.testing.assert_array_equal(
+        params.ik.joint_weights, [BASE_WEIGHT] * 3 + [LIFT_WEIGHT] + [1.0] * 7
+    )
+    np.testing.assert_array_equal(params.ik.q_comfort_arm, Q_READY)
+    # the base follows the hand, and the self-collision damper is on
+    np.testing.assert_array_equal(params.ik.hand_in_base_m, HAND_IN_BASE_M)
+    assert params.ik.base_follow_gain_1_s == BASE_FOLLOW_GAIN_1_S > 0.0
+    assert isinstance(params.ik.collision, CollisionAvoidanceParams)
+
+
+def test_the_comfort_posture_can_be_the_start_posture(world: World) -> None:
+    start = world.q_start[N_BASE:]
+    assert not np.allclose(start, Q_READY)  # a real test: the start is not the ready posture
+    for fixed_base in (False, True):
+        params = controller_params(
+            world.model, V_D, DIRECTION, fixed_base=fixed_base, q_comfort_arm=start
+        )
+        np.testing.assert_array_equal(params.ik.q_comfort_arm, start)
 
 
 def test_fixed_base_params_control_the_arm_alone(world: World) -> None:
     params = controller_params(world.model, V_D, DIRECTION, fixed_base=True)
-    assert params.ik.n_joints == 7 and params.ik.n_base == 0
-    assert params.joint_pd.n_joints == 7
-    lower, upper = limits(world.model, ARM_JOINTS)
+    assert params.ik.n_joints == 8 and params.ik.n_base == 0  # lift and arm
+    assert params.joint_pd.n_joints == 8
+    lower, upper = limits(world.model, MANIPULATOR_JOINTS)
     np.testing.assert_array_equal(params.ik.q_lower, lower)
     np.testing.assert_array_equal(params.ik.q_upper, upper)
-    np.testing.assert_array_equal(params.ik.qdot_max, [ARM_QDOT_MAX] * 7)
-    np.testing.assert_array_equal(params.ik.q_comfort_arm, Q_ARM_READY)
+    np.testing.assert_array_equal(params.ik.qdot_max, MANIPULATOR_QDOT_MAX)
+    np.testing.assert_array_equal(params.ik.q_comfort_arm, Q_READY)
+    np.testing.assert_array_equal(params.ik.joint_weights, [LIFT_WEIGHT] + [1.0] * 7)
+    assert params.ik.hand_in_base_m is None  # no base to follow
     whole = controller_params(world.model, V_D, DIRECTION)
     # the rest of the controller is the same one parameter set
     np.testing.assert_array_equal(params.joint_pd.p_gain, whole.joint_pd.p_gain)
@@ -114,14 +137,16 @@ def test_fixed_base_params_control_the_arm_alone(world: World) -> None:
 def test_the_torque_limits_are_the_model_s(world: World) -> None:
     model = world.model
     expected = [
-        model.actuator(name).ctrlrange[1] * model.actuator(name).gear[0] for name in ARM_ACTUATORS
+        model.actuator(name).ctrlrange[1] * model.actuator(name).gear[0]
+        for name in MANIPULATOR_ACTUATORS
     ]
+    assert len(expected) == 8
     assert all(limit > 0.0 for limit in expected)
     for fixed_base in (False, True):
         params = controller_params(model, V_D, DIRECTION, fixed_base=fixed_base)
         np.testing.assert_array_equal(params.joint_pd.torque_max, expected)
-        np.testing.assert_array_equal(params.joint_pd.p_gain, ARM_P_GAIN)
-        np.testing.assert_array_equal(params.joint_pd.d_gain, ARM_D_GAIN)
+        np.testing.assert_array_equal(params.joint_pd.p_gain, MANIPULATOR_P_GAIN)
+        np.testing.assert_array_equal(params.joint_pd.d_gain, MANIPULATOR_D_GAIN)
 
 
 def test_the_tool_is_the_gripper_subtree_of_the_model(world: World) -> None:
@@ -154,7 +179,7 @@ def test_the_method_settings_reach_the_operator(world: World) -> None:
 @pytest.mark.parametrize("fixed_base", [False, True], ids=["whole_body", "fixed_base"])
 def test_the_params_drive_a_controller_on_the_robot(world: World, fixed_base: bool) -> None:
     params = controller_params(world.model, V_D, DIRECTION, fixed_base=fixed_base)
-    joints = ARM_JOINTS if fixed_base else JOINTS
+    joints = MANIPULATOR_JOINTS if fixed_base else JOINTS
     kinematics = MujocoKinematics(robot_model(), GRASP_SITE, joints)
     controller = WholeBodyController(params, kinematics)
     first = N_BASE if fixed_base else 0
@@ -162,7 +187,7 @@ def test_the_params_drive_a_controller_on_the_robot(world: World, fixed_base: bo
     controller.reset(m.q[first:], m.wrench_sensor)
     tau_ff = world.gravity_torque(m.q)
     out = controller.step(world.control_dt_s, m.q[first:], m.qdot[first:], m.wrench_sensor, tau_ff)
-    assert out.tau_arm.shape == (7,) and np.all(np.isfinite(out.tau_arm))
+    assert out.tau_arm.shape == (8,) and np.all(np.isfinite(out.tau_arm))  # lift and arm
     assert out.qdot_base.shape == ((0,) if fixed_base else (3,))
     assert np.all(np.abs(out.tau_arm) <= params.joint_pd.torque_max + 1e-9)
 

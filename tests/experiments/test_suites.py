@@ -1,4 +1,5 @@
-"""Tests of pliant.experiments.suites: reproducible, size-independent, in range, reachable."""
+"""Tests of pliant.experiments.suites: reproducible, size-independent, in range, reachable, and
+selected by family (the ranges each family draws from are tested in test_families.py)."""
 
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from pliant.experiments.suites import (
 )
 from pliant.experiments.trial import initial_direction
 from pliant.sim.mechanisms import Prismatic, Revolute, mechanism_state
+from pliant.sim.stance import CONSTRAINTS, START_CLEARANCE_M, Placement, PlacementError
 from pliant.sim.world import World
 
 RAW_DRAWS = 200  # mechanisms drawn per family for the range checks (no World: fast)
@@ -52,26 +54,41 @@ def test_trial_i_does_not_depend_on_the_suite_size(smoke: list[suites.SuiteTrial
 
 def test_names_and_families_are_balanced(smoke: list[suites.SuiteTrial]) -> None:
     assert len(smoke) == SUITES["smoke"].trials
-    assert [trial.name for trial in smoke[:4]] == [
+    assert len(FAMILIES) == 9 and SUITES["smoke"].trials == 27
+    assert [trial.name for trial in smoke[:10]] == [
         "drawer-0000",
         "door_left-0001",
         "door_right-0002",
-        "drawer-0003",
+        "door_bottom-0003",
+        "lid-0004",
+        "flap-0005",
+        "sliding_door-0006",
+        "drawer_pushed-0007",
+        "door_pushed-0008",
+        "drawer-0009",
     ]
     counts = collections.Counter(trial.family for trial in smoke)
-    assert set(counts) == set(FAMILIES) and max(counts.values()) - min(counts.values()) <= 1
+    assert counts == {name: 3 for name in FAMILIES}  # round robin: 3 trials per family
+    sliding = {"drawer", "sliding_door", "drawer_pushed"}
     for trial in smoke:
         assert family_of(trial.name) == trial.family
-        assert isinstance(trial.spec.mechanism, Prismatic) == (trial.family == "drawer")
+        assert trial.index == int(trial.name.rpartition("-")[2])
+        assert isinstance(trial.spec.mechanism, Prismatic) == (trial.family in sliding)
+        assert isinstance(trial.spec.mechanism, Prismatic | Revolute)
 
 
 def test_every_smoke_trial_builds_a_world_touching_nothing(
     smoke: list[suites.SuiteTrial],
 ) -> None:
     for trial in smoke:
-        world = World(trial.spec.mechanism, trial.spec.placement, seed=trial.spec.seed)
+        world = World(
+            trial.spec.mechanism,
+            trial.spec.placement,
+            seed=trial.spec.seed,
+            approach=trial.spec.approach,
+        )
         assert world.collisions() == ()
-        assert world.self_clearance_m() >= suites.START_CLEARANCE_M
+        assert world.self_clearance_m() >= START_CLEARANCE_M
         assert trial.mechanism_draws >= 1 and trial.placement_draws >= 1
 
 
@@ -97,54 +114,6 @@ def test_d0_lies_in_the_opening_hemisphere(smoke: list[suites.SuiteTrial]) -> No
         assert d0 @ tangent >= 0.5 - 1e-9
 
 
-def test_drawers_are_in_range() -> None:
-    rng = np.random.default_rng(1)
-    latched = 0
-    for _ in range(RAW_DRAWS):
-        mech = draw_mechanism(rng, "drawer")
-        assert isinstance(mech, Prismatic)
-        tilt = math.degrees(math.acos(-mech.axis[0]))
-        assert tilt <= 15.0 + 1e-9
-        assert abs(float(mech.handle_bar_axis @ mech.axis)) < 1e-9
-        assert 0.25 <= mech.travel_m <= 0.5 and 0.6 <= mech.handle_position_m[2] <= 1.1
-        assert 1.0 <= mech.mass_kg <= 4.0 and 0.5 <= mech.friction_n <= 5.0
-        assert mech.box_size_m[0] > mech.travel_m
-        front_x = mech.handle_position_m[0] + mech.handle_standoff_m
-        assert front_x == pytest.approx(suites.FRONT_X_M)
-        force = mech.latch.breakaway_force_n
-        assert force == 0.0 or 5.0 <= force <= 40.0
-        latched += force > 0.0
-    assert 0.5 * RAW_DRAWS < latched < RAW_DRAWS  # most with a latch, some with none
-
-
-@pytest.mark.parametrize("family", ["door_left", "door_right"])
-def test_doors_are_in_range(family: str) -> None:
-    rng = np.random.default_rng(2)
-    sprung = 0
-    for _ in range(RAW_DRAWS):
-        mech = draw_mechanism(rng, family)
-        assert isinstance(mech, Revolute)
-        # left: hinge at +y of the handle, axis down; right: at -y, axis up
-        side = 1.0 if family == "door_left" else -1.0
-        assert mech.hinge_axis.tolist() == [0.0, 0.0, -side]
-        handle = mech.hinge_point_m + mech.handle_radius_m * mech.handle_direction
-        assert (mech.hinge_point_m[1] - handle[1]) == pytest.approx(side * mech.handle_radius_m)
-        assert 0.25 <= mech.handle_radius_m <= 0.9 and 0.8 <= handle[2] <= 1.2
-        thickness, width, height = mech.leaf_size_m
-        assert mech.handle_radius_m < width <= mech.handle_radius_m + 0.08
-        assert 0.4 <= height <= 2.0 and 0.016 <= thickness <= 0.03
-        centre_z = handle[2] + mech.leaf_axial_offset_m * mech.hinge_axis[2]
-        assert centre_z - height / 2.0 >= suites.DOOR_FLOOR_GAP_M - 1e-9
-        assert abs(handle[2] - centre_z) <= height / 2.0 - suites.DOOR_HANDLE_MARGIN_M + 1e-9
-        assert 0.05 <= mech.friction_nm <= 0.5 and 0.05 <= mech.damping_nm_s_rad <= 0.5
-        assert 0.0 <= mech.closing_spring_nm_rad <= 1.0
-        assert mech.opening_range_rad > math.radians(80.0)
-        force = mech.latch.breakaway_force_n
-        assert force == 0.0 or 5.0 <= force <= 40.0
-        sprung += mech.closing_spring_nm_rad > 0.0
-    assert 0.25 * RAW_DRAWS < sprung < 0.75 * RAW_DRAWS
-
-
 def test_descriptions_identify_the_mechanism(smoke: list[suites.SuiteTrial]) -> None:
     drawer, door = smoke[0].spec, smoke[1].spec
     text = json.dumps(json_ready(drawer.describe()))  # JSON-ready
@@ -162,12 +131,12 @@ def test_descriptions_identify_the_mechanism(smoke: list[suites.SuiteTrial]) -> 
 def test_bad_arguments_raise() -> None:
     with pytest.raises(ParameterError, match="suite must be one of smoke, standard"):
         suite("huge")
-    with pytest.raises(ParameterError, match="trials must be <= 21"):
-        suite("smoke", 22)
+    with pytest.raises(ParameterError, match="trials must be <= 27"):
+        suite("smoke", 28)
     with pytest.raises(ParameterError, match="trials must be an integer >= 1"):
         suite("smoke", 0)
-    with pytest.raises(ParameterError, match="family must be one of"):
-        draw_mechanism(np.random.default_rng(0), "lid")
+    with pytest.raises(ParameterError, match="family must be one of drawer, door_left"):
+        draw_mechanism(np.random.default_rng(0), "wardrobe")
     with pytest.raises(ParameterError, match="trial names must be"):
         family_of("wardrobe-0001")
     with pytest.raises(ParameterError, match="index"):

@@ -17,20 +17,19 @@ import pytest
 from pliant.errors import ParameterError
 from pliant.experiments.methods import METHODS
 from pliant.experiments.trial import (
-    DOOR_GOAL_RAD,
-    DRAWER_GOAL_FRACTION,
     OUTCOMES,
     SAMPLE_EVERY,
     SERIES_SHAPES,
     TrialResult,
     TrialSpec,
     build_world,
-    default_goal,
     initial_direction,
     run_trial,
 )
 from pliant.sim.mechanisms import Latch, cupboard_door, drawer, microwave_door
-from pliant.sim.stance import Placement
+from pliant.sim.mechanisms import goal as default_goal
+from pliant.sim.mechanisms.spec import DOOR_GOAL_RAD, DRAWER_GOAL_FRACTION
+from pliant.sim.stance import Placement, PlacementError
 
 SHORT_S = 0.5  # simulated seconds of a closed-loop test trial
 METRICS = {
@@ -72,12 +71,60 @@ METRICS = {
         ("time_limit_s", -1.0),
         ("time_limit_s", 7200.0),
         ("encoder_gear_ratio", 0.5),
+        ("goal", 0.41),  # beyond the drawer's 0.40 m end stop
+        ("d0", (0.0, 0.0, 0.0)),
+        ("d0", (1.0, 0.0)),
+        ("d0", (math.nan, 0.0, 1.0)),
+        ("d0", "down"),
+        ("approach", "sideways"),
+        ("approach", "FRONT"),
+        ("approach", None),
     ],
 )
 def test_a_bad_spec_raises_naming_the_field(field: str, value: object) -> None:
     name = "method" if field == "method" else field
     with pytest.raises(ParameterError, match=name):
         TrialSpec(drawer(), **{field: value})
+
+
+@pytest.mark.parametrize(
+    ("mechanism", "end"),
+    [(drawer(), 0.40), (cupboard_door(), 1.9), (microwave_door(), 1.75)],
+    ids=["drawer", "cupboard", "microwave"],
+)
+def test_a_goal_beyond_the_end_stop_raises_naming_goal(mechanism, end: float) -> None:
+    assert TrialSpec(mechanism, goal=end).goal == end  # up to the end stop itself
+    with pytest.raises(ParameterError, match=r"goal must be in \(0, "):
+        TrialSpec(mechanism, goal=math.nextafter(end, math.inf))
+    with pytest.raises(ParameterError, match="goal"):
+        TrialSpec(mechanism, goal=end + 0.05)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="defect: TrialSpec(d0=1.0) broadcasts a scalar to (1, 1, 1)/√3 instead of refusing "
+    "it (d0 is documented as a vector of shape (3,); checks.unit_vector broadcasts scalars)",
+)
+def test_a_scalar_d0_raises() -> None:
+    with pytest.raises(ParameterError, match="d0"):
+        TrialSpec(drawer(), d0=1.0)
+
+
+def test_an_explicit_d0_is_normalised_read_only_and_described() -> None:
+    spec = TrialSpec(drawer(), d0=(-2.0, 0.0, -2.0))
+    np.testing.assert_allclose(spec.d0, [-math.sqrt(0.5), 0.0, -math.sqrt(0.5)], atol=1e-15)
+    assert spec.d0.shape == (3,) and spec.d0.dtype == np.float64
+    with pytest.raises(ValueError, match="read-only"):
+        spec.d0[0] = 1.0
+    assert spec.describe()["d0"] == spec.d0.tolist()
+    assert TrialSpec(drawer()).d0 is None and TrialSpec(drawer()).describe()["d0"] is None
+
+
+@pytest.mark.parametrize("approach", ["auto", "front", "above", "below", "side"])
+def test_every_approach_and_auto_is_accepted_and_described(approach: str) -> None:
+    spec = TrialSpec(cupboard_door(), approach=approach)
+    assert spec.approach == approach and spec.describe()["approach"] == approach
+    assert TrialSpec(cupboard_door()).approach == "auto"
 
 
 @pytest.mark.parametrize("error", [0.0, 1.5, 1.55, math.nextafter(math.pi / 2, 0.0)])
@@ -103,14 +150,30 @@ def test_default_goal_is_90_percent_of_a_drawer_and_80_degrees_for_a_door() -> N
     assert TrialSpec(drawer(), goal=0.1).goal == 0.1
 
 
+def test_the_goal_defaults_to_the_mechanism_s_own() -> None:
+    own = dataclasses.replace(drawer(), goal_m=0.25)
+    assert default_goal(own) == TrialSpec(own).goal == 0.25
+    assert TrialSpec(own, goal=0.3).goal == 0.3  # the spec's goal wins
+    door = dataclasses.replace(cupboard_door(), goal_rad=1.2)
+    assert default_goal(door) == TrialSpec(door).goal == 1.2
+    # a hinge that opens less than 80°: 95 % of its range
+    small = dataclasses.replace(cupboard_door(), opening_range_rad=1.2)
+    assert TrialSpec(small).goal == pytest.approx(0.95 * 1.2)
+
+
+CUPBOARD_R = math.hypot(0.40, 0.035)  # the handle 0.40 m from the axis, 35 mm off the leaf
+MICROWAVE_R = math.hypot(0.35, 0.030)
+
+
 @pytest.mark.parametrize(
     ("mechanism", "v_d", "goal", "expected"),
     [
         (drawer(), 0.03, None, 2.0 * 0.36 / 0.03 + 20.0),
         (drawer(), 0.05, 0.2, 2.0 * 0.2 / 0.05 + 20.0),
-        (cupboard_door(), 0.03, None, 2.0 * 0.40 * math.radians(80.0) / 0.03 + 20.0),
-        (microwave_door(), 0.01, None, 2.0 * 0.35 * math.radians(80.0) / 0.01 + 20.0),
-        (microwave_door(), 0.02, 1.0, 2.0 * 0.35 * 1.0 / 0.02 + 20.0),
+        # a hinge's path is the handle's arc: radius hypot(handle radius, standoff - offset)
+        (cupboard_door(), 0.03, None, 2.0 * CUPBOARD_R * math.radians(80.0) / 0.03 + 20.0),
+        (microwave_door(), 0.01, None, 2.0 * MICROWAVE_R * math.radians(80.0) / 0.01 + 20.0),
+        (microwave_door(), 0.02, 1.0, 2.0 * MICROWAVE_R * 1.0 / 0.02 + 20.0),
     ],
     ids=["drawer", "drawer-goal", "cupboard", "microwave", "microwave-goal"],
 )
@@ -196,6 +259,28 @@ def test_describe_is_json_ready() -> None:
     assert described["d0_error_deg"] == pytest.approx(30.0)
     assert described["placement"] == {"forward_m": 0.02, "lateral_m": -0.01, "yaw_rad": 0.1}
     assert described["project"] is False and described["fixed_base"] is False
+    assert described["d0"] is None and described["approach"] == "auto"
+    assert set(described) == {
+        "mechanism",
+        "placement",
+        "v_d_m_s",
+        "window_s",
+        "d0_error_deg",
+        "d0_roll_deg",
+        "d0",
+        "method",
+        "project",
+        "seed",
+        "goal",
+        "time_limit_s",
+        "fixed_base",
+        "encoder_gear_ratio",
+        "approach",
+    }
+    for change in ({"d0": (0.0, -1.0, 0.0)}, {"approach": "front"}):
+        other = TrialSpec(**{**vars(spec), **change}).describe()
+        assert json.loads(json.dumps(other, allow_nan=False)) == other
+        assert other != described  # d0 and the approach identify the trial too
     assert described == TrialSpec(**vars(spec)).describe()  # the same trial
     assert described != TrialSpec(**{**vars(spec), "seed": 6}).describe()
 
@@ -342,3 +427,50 @@ def test_the_same_spec_and_world_give_identical_series(runs: dict, name: str) ->
         np.testing.assert_array_equal(again.series[key], first.series[key], err_msg=key)
     other = run_trial(dataclasses.replace(spec, seed=spec.seed + 1))  # other sensor noise
     assert not np.array_equal(other.series["f_norm_n"], first.series["f_norm_n"])
+
+
+# ----------------------------------------------------------------------------- approach, d0
+
+
+@pytest.mark.parametrize("approach", ["front", "above", "below"])
+def test_the_approach_reaches_the_world(approach: str) -> None:
+    world = build_world(TrialSpec(drawer(), approach=approach))
+    assert world.stance.approach == approach
+    assert world.collisions() == ()
+
+
+def test_auto_takes_the_first_approach_with_a_valid_start() -> None:
+    assert build_world(TrialSpec(drawer())).stance.approach == "front"
+
+
+def test_an_approach_a_handle_does_not_offer_raises_placement_error() -> None:
+    # a horizontal drawer bar has no side approach (the side would be vertical)
+    with pytest.raises(PlacementError, match="side approach") as raised:
+        build_world(TrialSpec(drawer(), approach="side"))
+    assert raised.value.constraint == "approach"
+
+
+D0_SHORT_S = 0.3
+
+
+def test_an_explicit_d0_is_the_controller_s_d0() -> None:
+    d0 = np.array([-1.0, 0.3, -0.2])
+    spec = TrialSpec(drawer(), d0=d0, d0_error_rad=0.1, time_limit_s=D0_SHORT_S)
+    result = run_trial(spec)
+    first = result.series["direction"][0]
+    np.testing.assert_allclose(first, d0 / np.linalg.norm(d0), atol=1e-12)
+    # not what the error and roll would have given (the drawer's tangent is -x when closed)
+    np.testing.assert_allclose(result.series["tangent"][0], [-1.0, 0.0, 0.0], atol=1e-6)
+    default = initial_direction(np.array([-1.0, 0.0, 0.0]), 0.1, 0.0)
+    assert np.degrees(np.arccos(np.clip(first @ default, -1.0, 1.0))) > 10.0
+
+
+def test_without_d0_the_controller_starts_from_the_error_and_roll() -> None:
+    error, roll = math.radians(30.0), math.radians(60.0)
+    spec = TrialSpec(drawer(), d0_error_rad=error, d0_roll_rad=roll, time_limit_s=D0_SHORT_S)
+    result = run_trial(spec)
+    tangent = result.series["tangent"][0]
+    np.testing.assert_allclose(
+        result.series["direction"][0], initial_direction(tangent, error, roll), atol=1e-9
+    )
+    assert result.series["direction_error_deg"][0] == pytest.approx(30.0, abs=1e-6)

@@ -5,6 +5,7 @@ site off its origin and turned against it, so the relative pose and velocity of 
 be set exactly through qpos and qvel.
 """
 
+import dataclasses
 import math
 
 import mujoco
@@ -121,6 +122,15 @@ def test_grasp_params_need_non_negative_damping(field):
         GraspParams(**{field: -1e-3})
 
 
+@pytest.mark.parametrize("value", [0.0, -0.5, math.nan, math.inf])
+def test_bar_slip_torque_is_positive_or_none(value):
+    with pytest.raises(ParameterError, match="bar_slip_torque_nm"):
+        GraspParams(bar_slip_torque_nm=value)
+    assert GraspParams(bar_slip_torque_nm=None).bar_slip_torque_nm is None
+    assert GraspParams().bar_slip_torque_nm == 0.5  # the documented default
+    assert type(GraspParams(bar_slip_torque_nm=2).bar_slip_torque_nm) is float
+
+
 def test_bad_grasp_parameters_fail_with_the_parameter_name():
     with pytest.raises(ValueError, match="stiffness_n_m"):
         GraspParams(stiffness_n_m=0.0)
@@ -149,7 +159,7 @@ def test_at_rest_the_moment_is_the_rotational_stiffness_times_the_rotation_vecto
     rng = np.random.default_rng(seed)
     r = rng.normal(size=3)
     r *= 0.05 / np.linalg.norm(r)  # 0.05 rad
-    params = GraspParams(rot_stiffness_nm_rad=40.0)
+    params = GraspParams(rot_stiffness_nm_rad=40.0, bar_slip_torque_nm=None)  # no slip
     sites.place("gripper", P_GRASP, R_GRASP)
     sites.place("handle", P_GRASP, _axis_angle(r, np.linalg.norm(r)) @ R_GRASP)
     wrench = np.array(sites.wrench(sites.spring(params)))
@@ -161,7 +171,8 @@ def test_the_moment_turns_the_hand_towards_the_handle(sites):
     """A handle turned +0.1 rad about world z from the hand: the moment on the hand is +z."""
     sites.place("gripper", P_GRASP, R_GRASP)
     sites.place("handle", P_GRASP, _axis_angle([0.0, 0.0, 1.0], 0.1) @ R_GRASP)
-    wrench = sites.wrench(sites.spring(GraspParams(rot_stiffness_nm_rad=30.0)))
+    params = GraspParams(rot_stiffness_nm_rad=30.0, bar_slip_torque_nm=None)
+    wrench = sites.wrench(sites.spring(params))
     np.testing.assert_allclose(wrench[3:], [0.0, 0.0, 3.0], atol=1e-9)
 
 
@@ -183,7 +194,11 @@ def test_spring_and_damping_add(sites):
     offset, r = np.array([0.002, -0.001, 0.003]), np.array([0.0, 0.03, -0.02])
     v, w = np.array([0.1, 0.2, -0.1]), np.array([0.5, 0.0, -0.3])
     params = GraspParams(
-        stiffness_n_m=1e4, damping_n_s_m=60.0, rot_stiffness_nm_rad=30.0, rot_damping_nm_s_rad=0.3
+        stiffness_n_m=1e4,
+        damping_n_s_m=60.0,
+        rot_stiffness_nm_rad=30.0,
+        rot_damping_nm_s_rad=0.3,
+        bar_slip_torque_nm=None,
     )
     sites.place("gripper", P_GRASP, R_GRASP)
     R_handle = _axis_angle(r, np.linalg.norm(r)) @ R_GRASP
@@ -204,6 +219,125 @@ def test_the_spring_reads_the_live_data(sites):
     np.testing.assert_allclose(first[:3], [10.0, 0.0, 0.0], atol=1e-9)
 
 
+# ---------------------------------------------------------------------------- bar slip
+
+SLIP = GraspParams(rot_stiffness_nm_rad=30.0, bar_slip_torque_nm=0.5, release_torque_nm=15.0)
+SLIP_LIMIT_RAD = 0.5 / 30.0  # the spring's angle about the bar at the slip torque
+
+
+def _turned_in_the_grasp_frame(axis_grasp, angle):
+    """The handle frame turned from the grasp frame by ``angle`` about ``axis_grasp`` (grasp
+    coordinates): its rotation vector in the grasp frame is exactly angle · axis."""
+    return R_GRASP @ _axis_angle(axis_grasp, angle)
+
+
+def test_the_moment_about_the_bar_is_capped_at_the_slip_torque(sites):
+    """A handle turned 0.1 rad about the bar (the grasp z) would ask 3 N·m of the spring; the
+    bar turns in the fingers instead and the spring holds it at 0.5 N·m, about the bar."""
+    spring = sites.spring(SLIP)
+    sites.place("gripper", P_GRASP, R_GRASP)
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame([0.0, 0.0, 1.0], 0.1))
+    wrench = np.array(sites.wrench(spring))
+    np.testing.assert_allclose(wrench[3:], 0.5 * R_GRASP[:, 2], atol=1e-9)
+    assert spring.slip_rad == pytest.approx(0.1 - SLIP_LIMIT_RAD, abs=1e-12)
+    # below the slip torque it is the plain spring, and nothing slips
+    still = sites.spring(SLIP)
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame([0.0, 0.0, 1.0], -0.01))
+    np.testing.assert_allclose(sites.wrench(still)[3:], -0.3 * R_GRASP[:, 2], atol=1e-9)
+    assert still.slip_rad == 0.0
+
+
+@pytest.mark.parametrize("axis", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], ids=["approach", "fingers"])
+def test_the_other_axes_stay_stiff_while_the_bar_slips(sites, axis):
+    """Turned 0.08 rad about the bar and 0.05 rad across it: the across part is k_r times its
+    angle (1.5 N·m, three times the slip torque), the bar part is capped at 0.5 N·m."""
+    axis = np.asarray(axis)
+    rot = 0.05 * axis + np.array([0.0, 0.0, 0.08])  # rotation vector, grasp frame
+    spring = sites.spring(SLIP)
+    sites.place("gripper", P_GRASP, R_GRASP)
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame(rot, np.linalg.norm(rot)))
+    moment_grasp = R_GRASP.T @ np.array(sites.wrench(spring))[3:]
+    np.testing.assert_allclose(moment_grasp, 30.0 * 0.05 * axis + [0.0, 0.0, 0.5], atol=1e-9)
+    # the same turn without slip: the bar part would be the spring's 2.4 N·m
+    stiff = sites.spring(dataclasses.replace(SLIP, bar_slip_torque_nm=None))
+    moment_stiff = R_GRASP.T @ np.array(sites.wrench(stiff))[3:]
+    np.testing.assert_allclose(moment_stiff, 30.0 * rot, atol=1e-9)
+
+
+def test_the_slip_is_coulomb_it_stays_where_the_bar_turned_until_reset(sites):
+    spring = sites.spring(SLIP)
+    z = [0.0, 0.0, 1.0]
+    sites.place("gripper", P_GRASP, R_GRASP)
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame(z, 0.2))
+    sites.wrench(spring)
+    slipped = spring.slip_rad
+    assert slipped == pytest.approx(0.2 - SLIP_LIMIT_RAD, abs=1e-12)
+    # at the slipped angle the spring is at rest about the bar: no moment, no further slip
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame(z, slipped))
+    np.testing.assert_allclose(sites.wrench(spring)[3:], np.zeros(3), atol=1e-9)
+    assert spring.slip_rad == slipped
+    # back to the grasped angle: the moment reverses, capped again, and the bar slips back
+    sites.place("handle", P_GRASP, R_GRASP)
+    np.testing.assert_allclose(sites.wrench(spring)[3:], -0.5 * R_GRASP[:, 2], atol=1e-9)
+    assert spring.slip_rad == pytest.approx(SLIP_LIMIT_RAD, abs=1e-12)
+    spring.reset()
+    assert spring.slip_rad == 0.0
+    np.testing.assert_allclose(sites.wrench(spring)[3:], np.zeros(3), atol=1e-9)
+
+
+def test_the_slip_keeps_the_grasp_past_the_release_torque_about_the_bar(sites):
+    """A turn about the bar that a stiff spring would answer with 30 N·m (past the 15 N·m
+    release) only slips; the same turn across the bar releases the grasp."""
+    sites.place("gripper", P_GRASP, R_GRASP)
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame([0.0, 0.0, 1.0], 1.0))
+    assert sites.wrench(sites.spring(SLIP)) is not None
+    assert sites.wrench(sites.spring(dataclasses.replace(SLIP, bar_slip_torque_nm=None))) is None
+    sites.place("handle", P_GRASP, _turned_in_the_grasp_frame([1.0, 0.0, 0.0], 1.0))
+    assert sites.wrench(sites.spring(SLIP)) is None
+
+
+# ---------------------------------------------------------------------------- hold
+
+ROLL_PI = np.diag([1.0, -1.0, -1.0])  # turned π about the approach (x): z along −bar
+
+
+def test_hold_with_a_roll_of_pi_pulls_towards_the_rolled_frame(sites):
+    """Held rolled by π, a hand on the rolled frame feels nothing; turned 0.03 rad off it (about
+    any axis, the bar's included, below the slip), the moment turns it back onto the rolled
+    frame: −k_r times the world rotation vector of the offset."""
+    params = dataclasses.replace(SLIP, bar_slip_torque_nm=None)
+    spring = sites.spring(params)
+    spring.hold(ROLL_PI)
+    R_handle = _axis_angle([0.2, 1.0, -0.4], 0.9)
+    sites.place("handle", P_GRASP, R_handle)
+    sites.place("gripper", P_GRASP, R_handle @ ROLL_PI)
+    np.testing.assert_allclose(sites.wrench(spring), np.zeros(6), atol=1e-9)
+    w = np.array([0.01, -0.02, 0.02])  # world rotation vector, 0.03 rad
+    sites.place("gripper", P_GRASP, _axis_angle(w, np.linalg.norm(w)) @ R_handle @ ROLL_PI)
+    np.testing.assert_allclose(sites.wrench(spring)[3:], -30.0 * w, atol=1e-9)
+    # the unrolled hold sees the rolled hand π off: past the release torque
+    unrolled = sites.spring(params)
+    assert sites.wrench(unrolled) is None
+    # hold(identity) is the default again
+    spring.hold(np.eye(3))
+    sites.place("gripper", P_GRASP, R_handle)
+    np.testing.assert_allclose(sites.wrench(spring), np.zeros(6), atol=1e-9)
+
+
+def test_hold_turns_the_slip_axis_with_the_grasp_frame(sites):
+    """Held rolled by π, the bar is the grasp's −z: a turn of the handle about the bar still
+    slips (capped at the slip torque), one across it does not."""
+    spring = sites.spring(SLIP)
+    spring.hold(ROLL_PI)
+    R_handle = _axis_angle([0.2, 1.0, -0.4], 0.9)
+    sites.place("gripper", P_GRASP, R_handle @ ROLL_PI)
+    bar = R_handle[:, 2]
+    sites.place("handle", P_GRASP, _axis_angle(bar, 0.1) @ R_handle)
+    moment = np.array(sites.wrench(spring))[3:]
+    np.testing.assert_allclose(moment, 0.5 * bar, atol=1e-9)
+    assert abs(spring.slip_rad) == pytest.approx(0.1 - SLIP_LIMIT_RAD, abs=1e-12)
+
+
 # ---------------------------------------------------------------------------- release
 
 
@@ -220,7 +354,8 @@ def test_the_grasp_releases_just_past_its_force_threshold(sites):
 
 
 def test_the_grasp_releases_just_past_its_torque_threshold(sites):
-    spring = sites.spring(GraspParams(rot_stiffness_nm_rad=30.0, release_torque_nm=1.5))
+    params = GraspParams(rot_stiffness_nm_rad=30.0, release_torque_nm=1.5, bar_slip_torque_nm=None)
+    spring = sites.spring(params)
     sites.place("gripper", P_GRASP, R_GRASP)
     axis = np.array([1.0, -2.0, 2.0]) / 3.0
     sites.place("handle", P_GRASP, _axis_angle(axis, 0.049) @ R_GRASP)  # 1.47 N·m

@@ -65,4 +65,15 @@ def test_preset_handles_face_the_robot(preset: str) -> None:
     bar = [0.0, 1.0, 0.0] if isinstance(mech, Prismatic) else [0.0, 0.0, 1.0]
     np.testing.assert_allclose(R[:, 2], bar, atol=1e-12)  # drawer bar along y, door bars up
     assert 0.75 <= state.p_world_handle[0] <= 0.8
-    np.testing.assert_allclose(state.t_world_handle, [-1.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(state.p_world_handle, mech.handle_position_m, atol=1e-12)
+    if isinstance(mech, Prismatic):
+        np.testing.assert_allclose(state.t_world_handle, [-1.0, 0.0, 0.0], atol=1e-12)
+    else:
+        # the hinge on the leaf front (x = 0.80), the bar the standoff in front of it: the
+        # handle starts towards the robot, a few degrees towards the hinge side
+        assert mech.hinge_point_m[0] == pytest.approx(0.80)
+        assert mech.hinge_offset_m == 0.0
+        radial = state.p_world_handle - mech.hinge_point_m
+        tangent = np.cross(mech.hinge_axis, radial) / np.linalg.norm(radial)
+        np.testing.assert_allclose(state.t_world_handle, tangent, atol=1e-12)
+        assert state.t_world_handle[0] < -0.99

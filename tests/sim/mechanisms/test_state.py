@@ -22,8 +22,17 @@ from tests.sim.mechanisms.helpers import (
 )
 
 
+def _turned(axis: np.ndarray, angle: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle`` about the unit ``axis`` (Rodrigues)."""
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
 @pytest.mark.parametrize("case", sorted(AXES))
 def test_revolute_handle_path_is_a_circle_about_the_axis(case: str) -> None:
+    """The bar sits ``handle_radius_m`` from the axis along u and ``handle_standoff_m`` in front
+    of the leaf's face, which is on the axis (hinge_offset_m = 0): its circle's radius is
+    hypot(r, s), and it starts along the tangent of that circle, a little off the normal."""
     axis, normal = (np.array(v) for v in AXES[case])
     mech = Revolute(
         hinge_axis=axis,
@@ -34,17 +43,25 @@ def test_revolute_handle_path_is_a_circle_about_the_axis(case: str) -> None:
         leaf_axial_offset_m=0.1,
     )
     hinge = np.array([0.8, 0.1, 1.2])
+    s = mech.handle_standoff_m
+    radius = np.hypot(0.37, s)
+    assert mech.path_radius_m == pytest.approx(radius, abs=1e-12)
     for q, state, R in handle_path(mech):
         radial = state.p_world_handle - hinge
         assert radial @ axis == pytest.approx(0.0, abs=1e-9)  # in the plane ⟂ axis
-        assert np.linalg.norm(radial) == pytest.approx(0.37, abs=1e-9)
-        tangent = np.cross(axis, radial) / 0.37  # the opening direction
+        assert np.linalg.norm(radial) == pytest.approx(radius, abs=1e-9)
+        tangent = np.cross(axis, radial) / radius  # the opening direction
         np.testing.assert_allclose(state.t_world_handle, tangent, atol=1e-9)
-        assert state.q == pytest.approx(q) and state.arc_length_m == pytest.approx(0.37 * q)
+        assert state.q == pytest.approx(q) and state.arc_length_m == pytest.approx(radius * q)
         np.testing.assert_allclose(R[:, 2], np.sign(axis[2] + 1e-12) * axis, atol=1e-9)
-        np.testing.assert_allclose(R[:, 0], -tangent, atol=1e-9)  # x stays normal to the leaf
+        # x stays normal to the leaf: the closed leaf's −normal, turned with it
+        np.testing.assert_allclose(R[:, 0], -_turned(axis, q) @ normal, atol=1e-9)
     _, closed, R0 = next(handle_path(mech, 1))
-    np.testing.assert_allclose(closed.t_world_handle, normal, atol=1e-9)  # opens outward
+    u = np.cross(normal, axis)
+    np.testing.assert_allclose(closed.p_world_handle, hinge + 0.37 * u + s * normal, atol=1e-9)
+    np.testing.assert_allclose(closed.p_world_handle, mech.handle_position_m, atol=1e-12)
+    # opens outward: along the normal, less the standoff's share towards the axis
+    np.testing.assert_allclose(closed.t_world_handle, (0.37 * normal - s * u) / radius, atol=1e-9)
     np.testing.assert_allclose(R0[:, 0], -normal, atol=1e-9)  # x into the device front
     np.testing.assert_allclose(np.cross(R0[:, 2], R0[:, 0]), R0[:, 1], atol=1e-9)
 
@@ -55,7 +72,7 @@ def test_random_revolute_handle_path_is_a_circle(mech: Revolute) -> None:
     for _, state, _ in handle_path(mech, 5):
         radial = state.p_world_handle - mech.hinge_point_m
         assert radial @ mech.hinge_axis == pytest.approx(0.0, abs=1e-9)
-        assert np.linalg.norm(radial) == pytest.approx(mech.handle_radius_m, abs=1e-9)
+        assert np.linalg.norm(radial) == pytest.approx(mech.path_radius_m, abs=1e-9)
 
 
 @FEW

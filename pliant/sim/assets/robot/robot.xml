@@ -9,8 +9,8 @@
   Joints (q = (x, y, yaw, lift, q_arm), docs/conventions.md):
     base_x, base_y  slides along world x and y, unbounded      velocity-command servos, 0.5 m/s
     base_yaw        hinge about world z, unbounded             velocity-command servo, 1.0 rad/s
-    torso_lift      slide along z: lowers or raises the torso  [-0.34, 0.15] m   600 N
-                    and the arm (shoulder 0.71-1.20 m high), as the lifts of PR2, TIAGo, Fetch
+    torso_lift      slide along z: lowers or raises the torso  [-0.40, 0.25] m   600 N
+                    and the arm (shoulder 0.65-1.30 m high), as the lifts of PR2, TIAGo, Fetch
     arm_1  shoulder pitch   +: raises the arm                  [-1.7, 1.6] rad   80 N m
     arm_2  shoulder yaw     +: swings the arm inwards (+y)     [-1.4, 1.0] rad   80 N m
     arm_3  upper-arm roll   about the upper arm                [-2.0, 2.0] rad   60 N m
@@ -130,19 +130,20 @@
       <geom class="visual" type="cylinder" size="0.05"
         fromto="-0.2 -0.225 0.05 -0.2 -0.255 0.05" material="rubber"/>
 
-      <!-- Lift column 0.18 x 0.30 m, fixed on the chassis, from its top to 0.80 m. -->
-      <geom name="column" class="collision" type="box" size="0.09 0.15 0.225" pos="-0.01 0 0.575"/>
-      <geom class="visual" type="box" size="0.09 0.15 0.225" pos="-0.01 0 0.575"
+      <!-- Lift column 0.18 x 0.30 m, fixed on the chassis, from its top to 0.78 m: inside the
+           torso at every lift. -->
+      <geom name="column" class="collision" type="box" size="0.09 0.15 0.215" pos="-0.01 0 0.565"/>
+      <geom class="visual" type="box" size="0.09 0.15 0.215" pos="-0.01 0 0.565"
         material="drive"/>
 
-      <!-- Torso 0.22 x 0.34 m from 0.75 m up to 1.20 m (at lift 0), sliding over the column;
+      <!-- Torso 0.22 x 0.34 m from 0.50 m up to 1.20 m (at lift 0), sliding over the column
+           (it sinks into the chassis at the lowest lift: a body never meets its parent);
            front face at x = 0.10 m. -->
       <body name="torso">
-        <joint name="torso_lift" class="lift" axis="0 0 1" range="-0.34 0.15"/>
-        <inertial pos="-0.01 0 0.975" mass="12" diaginertia="0.30 0.24 0.16"/>
-        <geom name="torso" class="collision" type="box" size="0.11 0.17 0.225"
-          pos="-0.01 0 0.975"/>
-        <geom class="visual" type="box" size="0.11 0.17 0.225" pos="-0.01 0 0.975"
+        <joint name="torso_lift" class="lift" axis="0 0 1" range="-0.40 0.25"/>
+        <inertial pos="-0.01 0 0.85" mass="12" diaginertia="0.55 0.49 0.16"/>
+        <geom name="torso" class="collision" type="box" size="0.11 0.17 0.35" pos="-0.01 0 0.85"/>
+        <geom class="visual" type="box" size="0.11 0.17 0.35" pos="-0.01 0 0.85"
           material="torso"/>
         <!-- Bracket carrying the right shoulder in front of the torso. -->
         <geom class="visual" type="box" size="0.02 0.04 0.04" pos="0.12 -0.12 1.05"
