@@ -28,7 +28,7 @@ from pliant.control.checks import ArrayLike
 from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
 from pliant.control.kinematics import CollisionKinematics, Kinematics
-from pliant.control.limits import BaseProximity, base_obstacle_distances, merge_distances
+from pliant.control.limits import BaseProximity
 from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
 from pliant.control.supervisor import Status, Supervisor, SupervisorParams, SupervisorState
 from pliant.errors import ParameterError
@@ -146,7 +146,7 @@ class WholeBodyController:
             tau_ff: arm feed-forward torques (gravity), shape (n_arm,) [N·m].
             input_age_s: age of the oldest input [s] (for the staleness check).
             base_proximity: obstacles near the base, from its range sensor (kept at the
-                collision damper's distances, with ``params.ik.collision``); None: none seen.
+                distances of ``params.ik.obstacles``); None: none seen.
 
         Returns:
             Arm torques, base velocities and the tick's diagnostics.
@@ -168,13 +168,10 @@ class WholeBodyController:
             self.operator.halt()
         q_ref = q.copy()
         q_ref[nb:] = pd.q_d  # the limits apply to the integrated reference
-        distances = None
-        if self._detection_m is not None:
-            distances = self.kinematics.distances(q, self._detection_m)
-            if base_proximity is not None:
-                obstacles = base_obstacle_distances(base_proximity, q)
-                distances = merge_distances(distances, obstacles)
-        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances)
+        distances = (
+            None if self._detection_m is None else self.kinematics.distances(q, self._detection_m)
+        )
+        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, base_proximity)
         tau = pd.step(dt, ik.qdot[nb:], q[nb:], qdot[nb:], tau_ff)
         return ControlOutput(tau, ik.qdot[:nb], ik.qdot, op, state, ik)
 

@@ -68,7 +68,14 @@ import numpy as np
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
 from pliant.control.kinematics import Distances, HandKinematics
-from pliant.control.limits import CollisionAvoidanceLimit, CollisionAvoidanceParams, Constraint
+from pliant.control.limits import (
+    BaseProximity,
+    CollisionAvoidanceLimit,
+    CollisionAvoidanceParams,
+    Constraint,
+    base_obstacle_distances,
+    merge_constraints,
+)
 from pliant.errors import ParameterError
 
 _UNLIMITED = 1e300  # stand-in band edge of an unlimited joint [rad or m]
@@ -125,6 +132,9 @@ class WholeBodyIKParams:
             there [1/s] (module docstring, step 1).
         collision: the self-collision velocity damper (:mod:`pliant.control.limits`), or None
             for none; it needs the robot's distances at each solve.
+        obstacles: the velocity damper that keeps the base from what its range sensor sees
+            (:class:`pliant.control.limits.BaseProximity`), or None for none. Its own distances:
+            a box-shaped base turning near a corner needs a wider margin than a limb.
     """
 
     q_lower: ArrayLike
@@ -144,6 +154,7 @@ class WholeBodyIKParams:
     hand_in_base_m: ArrayLike | None = None
     base_follow_gain_1_s: float = 1.0
     collision: CollisionAvoidanceParams | None = None
+    obstacles: CollisionAvoidanceParams | None = None
     n_joints: int = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -186,10 +197,14 @@ class WholeBodyIKParams:
                     f"hand_in_base_m must be at least 0.05 m from the base centre, got "
                     f"{hand_in_base.tolist()}"
                 )
-        if self.collision is not None and not isinstance(self.collision, CollisionAvoidanceParams):
-            raise ParameterError(
-                f"collision must be CollisionAvoidanceParams or None, got {self.collision!r}"
-            )
+        for name in ("collision", "obstacles"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, CollisionAvoidanceParams):
+                raise ParameterError(
+                    f"{name} must be CollisionAvoidanceParams or None, got {value!r}"
+                )
+        if self.obstacles is not None and n_base != 3:
+            raise ParameterError("obstacles needs a mobile base (n_base = 3)")
         canonical = {
             "q_lower": lower,
             "q_upper": upper,
@@ -279,6 +294,9 @@ class WholeBodyIK:
         self.collision = (
             None if params.collision is None else CollisionAvoidanceLimit(params.collision)
         )
+        self.obstacles = (
+            None if params.obstacles is None else CollisionAvoidanceLimit(params.obstacles)
+        )
 
     @property
     def detection_distance_m(self) -> float | None:
@@ -292,6 +310,7 @@ class WholeBodyIK:
         twist: np.ndarray,
         dt: float,
         distances: Distances | None = None,
+        obstacles: BaseProximity | None = None,
     ) -> IKSolution:
         """Joint velocities that realise the hand ``twist`` within all limits (Sec. II-B, II-D).
 
@@ -303,6 +322,8 @@ class WholeBodyIK:
             dt: timestep in [s], > 0: the step over which ``q + q̇ dt`` must stay within limits.
             distances: the robot's collision pairs within :attr:`detection_distance_m` (needed
                 when ``params.collision`` is set; ignored otherwise).
+            obstacles: what the base's range sensor sees (used when ``params.obstacles`` is
+                set; None: nothing near).
 
         Returns:
             ``q̇`` (n,) with ``q_lower ≤ q + q̇ dt ≤ q_upper`` (when ``q`` is within limits; a
@@ -323,6 +344,12 @@ class WholeBodyIK:
                 )
             rows = self.collision.constraint(distances)
             repulsion = self.collision.repulsion(distances)
+        if self.obstacles is not None and obstacles is not None and len(obstacles.distance_m):
+            around = base_obstacle_distances(obstacles, q)
+            rows = merge_constraints(rows, self.obstacles.constraint(around))
+            pushed = self.obstacles.repulsion(around)
+            if pushed is not None:
+                repulsion = pushed if repulsion is None else repulsion + pushed
         # Step 1 on Python floats, cheaper than a dozen numpy calls for n ≈ 10. The comparisons
         # are those of np.maximum / np.minimum (a tie gives the second operand, NaN propagates).
         q_list = q.tolist()

@@ -67,22 +67,20 @@ def base_obstacle_distances(proximity: BaseProximity, q: np.ndarray) -> Distance
     return Distances(proximity.distance_m, J, (("base", "obstacle"),) * m)
 
 
-def merge_distances(a: Distances | None, b: Distances | None) -> Distances | None:
-    """The pairs of both (either may be None)."""
-    if a is None or not a.pairs:
-        return b
-    if b is None or not b.pairs:
-        return a
-    return Distances(
-        np.concatenate((a.distance_m, b.distance_m)), np.vstack((a.J, b.J)), a.pairs + b.pairs
-    )
-
-
 class Constraint(NamedTuple):
     """Linear inequality rows on the joint velocities: ``G q̇ ≤ h``."""
 
     G: np.ndarray  # (m, n) [m/s per unit of q̇]
     h: np.ndarray  # (m,) [m/s]
+
+
+def merge_constraints(a: Constraint | None, b: Constraint | None) -> Constraint | None:
+    """The rows of both (either may be None)."""
+    if a is None:
+        return b
+    if b is None:
+        return a
+    return Constraint(np.vstack((a.G, b.G)), np.concatenate((a.h, b.h)))
 
 
 @dataclass(frozen=True, eq=False)

@@ -197,7 +197,7 @@ class DoorFamily:
         hinge = np.array([FRONT_X_M, 0.0, handle_z]) - radius * u
         carcass: dict[str, Any] = {}
         if self.pushed:  # a cupboard wider than the leaf on the handle side, deep for the swing
-            c = PUSHED_CLEARANCE_M
+            c = 2.0 * PUSHED_CLEARANCE_M  # the forearm follows the handle in, not only the hand
             size = np.array([width + c, width + 2 * PANEL_M + c, height + 2 * PANEL_M])
             R = np.column_stack([-front_normal, u, axis])
             centre = np.array([offset + thickness + 0.002 + size[0] / 2, width / 2 + c / 2, axial])
@@ -364,7 +364,7 @@ FAMILIES: dict[str, Family] = {
             length_m=(0.40, 0.90),
         ),
         SlidingDoorFamily("sliding_door"),
-        DrawerFamily("drawer_pushed", pushed=True, handle_z_m=(0.40, 1.30), travel_m=(0.20, 0.40)),
+        DrawerFamily("drawer_pushed", pushed=True, handle_z_m=(0.40, 1.30), travel_m=(0.10, 0.25)),
         DoorFamily("door_pushed", side="either", pushed=True, radius_m=(0.25, 0.70)),
     )
 }

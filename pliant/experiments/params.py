@@ -30,6 +30,9 @@ LIFT_WEIGHT = 5.0  # the lift costs 5× an arm joint: it moves when the arm alon
 BASE_QDOT_MAX = (0.5, 0.5, 1.0)  # (ẋ, ẏ) [m/s], ψ̇ [rad/s]
 BASE_WEIGHT = 20.0  # base joints cost 20× arm joints: the base follows its law, the arm the task
 HAND_IN_BASE_M = (0.68, 0.0)  # the hand in the base frame in Q_READY: where the base keeps it
+OBSTACLE_DAMPER = CollisionAvoidanceParams(
+    min_distance_m=0.04, detection_distance_m=0.12, approach_speed_m_s=0.1
+)  # the base keeps 4 cm from furniture: its box turns near corners one nearest point misses
 BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d / k_b (1–5 cm)
 
 
@@ -92,6 +95,7 @@ def controller_params(
             hand_in_base_m=HAND_IN_BASE_M,
             base_follow_gain_1_s=BASE_FOLLOW_GAIN_1_S,
             collision=CollisionAvoidanceParams(),
+            obstacles=OBSTACLE_DAMPER,
         )
     joint_pd = JointPDParams(
         p_gain=MANIPULATOR_P_GAIN,

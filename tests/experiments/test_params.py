@@ -11,9 +11,9 @@ import pytest
 
 from pliant.control.controller import ControllerParams, WholeBodyController
 from pliant.control.estimator import DirectionEstimatorParams
+from pliant.control.limits import CollisionAvoidanceParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.errors import ParameterError
-from pliant.control.limits import CollisionAvoidanceParams
 from pliant.experiments.params import (
     BASE_FOLLOW_GAIN_1_S,
     BASE_QDOT_MAX,

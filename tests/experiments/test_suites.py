@@ -4,6 +4,7 @@ selected by family (the ranges each family draws from are tested in test_familie
 from __future__ import annotations
 
 import collections
+import dataclasses
 import json
 import math
 
@@ -12,6 +13,7 @@ import pytest
 
 from pliant.errors import ParameterError
 from pliant.experiments import suites
+from pliant.experiments.families import describe_family
 from pliant.experiments.journal import json_ready
 from pliant.experiments.suites import (
     FAMILIES,
@@ -23,11 +25,9 @@ from pliant.experiments.suites import (
     suite,
 )
 from pliant.experiments.trial import initial_direction
-from pliant.sim.mechanisms import Prismatic, Revolute, mechanism_state
+from pliant.sim.mechanisms import Prismatic, Revolute, drawer, mechanism_state
 from pliant.sim.stance import CONSTRAINTS, START_CLEARANCE_M, Placement, PlacementError
 from pliant.sim.world import World
-
-RAW_DRAWS = 200  # mechanisms drawn per family for the range checks (no World: fast)
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +101,7 @@ def test_controller_inputs_and_placements_are_in_range(smoke: list[suites.SuiteT
         assert abs(spec.placement.forward_m) <= 0.1 and abs(spec.placement.lateral_m) <= 0.1
         assert abs(spec.placement.yaw_rad) <= math.radians(15.0)
         assert spec.method == "gated" and spec.project
+        assert spec.d0 is None and spec.approach == "auto"  # d0 from the error and roll
     assert len({spec.seed for spec in specs}) == len(specs)
     assert np.ptp([spec.v_d_m_s for spec in specs]) > 0.02
 
@@ -141,3 +142,121 @@ def test_bad_arguments_raise() -> None:
         family_of("wardrobe-0001")
     with pytest.raises(ParameterError, match="index"):
         draw_trial(7, -1)
+
+
+# ------------------------------------------------------------------------------ families
+
+
+@pytest.mark.parametrize(
+    "chosen", [["lid"], ["door_pushed", "drawer"], list(FAMILIES)], ids=["one", "two", "all"]
+)
+def test_families_select_the_same_trials_out_of_the_suite(
+    smoke: list[suites.SuiteTrial], chosen: list[str]
+) -> None:
+    picked = suites.suite_trials("smoke", families=chosen)
+    expected = [trial for trial in smoke if trial.family in chosen]
+    assert len(picked) == 3 * len(chosen)
+    assert [trial.name for trial in picked] == [trial.name for trial in expected]  # suite order
+    assert {trial.family for trial in picked} == set(chosen)
+    assert described(picked) == described(expected)
+    pairs = suite("smoke", families=chosen)
+    assert [(name, json_ready(spec.describe())) for name, spec in pairs] == described(expected)
+
+
+def test_families_and_trials_select_out_of_the_prefix(smoke: list[suites.SuiteTrial]) -> None:
+    picked = suite("smoke", 12, families=["drawer", "door_right"])
+    names = ["drawer-0000", "door_right-0002", "drawer-0009", "door_right-0011"]
+    assert [name for name, _ in picked] == names
+    assert [json_ready(spec.describe()) for _, spec in picked] == [
+        json_ready(smoke[i].spec.describe()) for i in (0, 2, 9, 11)
+    ]
+
+
+@pytest.mark.parametrize("families", [["wardrobe"], ["lid", "oven"], ["Lid"]])
+def test_an_unknown_family_raises_listing_the_known_ones(families: list[str]) -> None:
+    known = ", ".join(FAMILIES)
+    with pytest.raises(ParameterError, match=f"family must be one of {known}, got '"):
+        suite("smoke", families=families)
+    with pytest.raises(ParameterError, match="family must be one of"):
+        suites.suite_description("smoke", families=families)
+
+
+def test_no_family_raises() -> None:
+    with pytest.raises(ParameterError, match="at least one family"):
+        suite("smoke", families=[])
+
+
+def test_the_description_lists_each_family_s_ranges() -> None:
+    whole = suites.suite_description("smoke")
+    assert list(whole["families"]) == list(FAMILIES)
+    assert json.loads(json.dumps(json_ready(whole), allow_nan=False)) == json_ready(whole)
+    for name, ranges in whole["families"].items():
+        assert ranges == describe_family(FAMILIES[name]) and ranges["name"] == name
+    assert whole["families"]["drawer"]["handle_z_m"] == (0.2, 1.5)
+    assert whole["families"]["lid"]["goal_deg"] == 70.0
+    assert whole["front_x_m"] == suites.FRONT_X_M == 0.8
+    some = suites.suite_description("smoke", families=["flap", "lid"])
+    assert list(some["families"]) == ["flap", "lid"]
+    assert some["seed"] == SUITES["smoke"].seed and some["trials"] == 27
+
+
+# ------------------------------------------------------------------------------ redraws
+
+
+UNREACHABLE = Placement(0.3, 0.3, math.pi / 4)  # 30 cm in, 30 cm left, turned 45°
+
+
+def test_start_failure_names_the_constraint() -> None:
+    high = dataclasses.replace(drawer(), handle_position_m=(0.765, 0.0, 3.0))  # 3 m up
+    assert suites.start_failure(high, Placement()) in CONSTRAINTS
+    with pytest.raises(PlacementError) as raised:
+        World(high)
+    assert suites.start_failure(high, Placement()) == raised.value.constraint
+    assert suites.start_failure(drawer(), Placement()) is None
+    assert suites.start_failure(drawer(), UNREACHABLE) in CONSTRAINTS
+
+
+def test_redraws_record_the_constraint_of_each_refused_draw(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    drawn: list[Placement] = []
+    real = suites.draw_placement
+
+    def first_unreachable(rng: np.random.Generator) -> Placement:
+        drawn.append(UNREACHABLE if not drawn else real(rng))
+        return drawn[-1]
+
+    monkeypatch.setattr(suites, "draw_placement", first_unreachable)
+    trial = draw_trial(SUITES["smoke"].seed, 0)
+    constraint = suites.start_failure(trial.spec.mechanism, UNREACHABLE)
+    assert constraint in CONSTRAINTS  # the premise: that placement is refused
+    assert trial.redraws == (constraint,)
+    assert (trial.mechanism_draws, trial.placement_draws) == (1, 2)
+    assert len(drawn) == 2 and trial.spec.placement is drawn[1]
+    assert trial.name == "drawer-0000" and isinstance(trial.spec.mechanism, Prismatic)
+
+
+def test_redraws_follow_the_failures_and_count_both_draws(monkeypatch: pytest.MonkeyPatch) -> None:
+    script = iter(["reach", "contact", "joint limit", "clearance", "reach", None])
+    calls: list[tuple[object, Placement]] = []
+
+    def scripted(mechanism: object, placement: Placement) -> str | None:
+        calls.append((mechanism, placement))
+        return next(script)
+
+    monkeypatch.setattr(suites, "start_failure", scripted)
+    trial = draw_trial(SUITES["smoke"].seed, 4)
+    assert trial.redraws == ("reach", "contact", "joint limit", "clearance", "reach")
+    assert (trial.mechanism_draws, trial.placement_draws) == (2, 2)
+    assert len(calls) == 6 and trial.spec.placement is calls[-1][1]
+    assert trial.spec.mechanism is calls[-1][0] and calls[0][0] is not calls[-1][0]
+    assert {id(mech) for mech, _ in calls[:4]} == {id(calls[0][0])}  # 4 placements, then redraw
+    assert set(trial.redraws) <= set(CONSTRAINTS)
+
+
+def test_a_trial_that_never_starts_raises_with_the_counts(monkeypatch: pytest.MonkeyPatch) -> None:
+    failures = iter(["contact", "reach"] * 100)
+    monkeypatch.setattr(suites, "start_failure", lambda mechanism, placement: next(failures))
+    attempts = suites.MECHANISM_ATTEMPTS * suites.PLACEMENT_ATTEMPTS
+    with pytest.raises(PlacementError, match=rf"lid-0004 \(seed 7\).*contact {attempts // 2}"):
+        draw_trial(7, 4)

@@ -134,7 +134,7 @@ def test_joint_ranges_are_sane(model: mujoco.MjModel, idx: RobotIndices) -> None
     lower, upper = idx.q_lower[N_BASE:], idx.q_upper[N_BASE:]
     assert np.all(lower < upper)
     assert np.all(upper - lower < 2 * np.pi)  # no full circles
-    assert (lower[0], upper[0]) == (-0.34, 0.15)  # lift [m]
+    assert (lower[0], upper[0]) == (-0.40, 0.25)  # lift [m]
     assert (lower[4], upper[4]) == (0.0, 2.4)  # elbow: straight to well bent
     assert (lower[6], upper[6]) == (-2.0, 2.0)  # wrist yaw, widened
     assert (lower[7], upper[7]) == (-1.4, 1.4)  # wrist pitch, widened
@@ -171,7 +171,7 @@ def test_ready_posture_is_comfortable(model: mujoco.MjModel, idx: RobotIndices) 
     assert gravity_torque[0] == pytest.approx(torso_and_arm * 9.81, rel=1e-6)
 
 
-@pytest.mark.parametrize(("lift", "height"), [(-0.34, 0.71), (0.0, 1.05), (0.15, 1.20)])
+@pytest.mark.parametrize(("lift", "height"), [(-0.40, 0.65), (0.0, 1.05), (0.25, 1.30)])
 def test_the_lift_moves_the_shoulder_over_its_documented_heights(
     model: mujoco.MjModel, lift: float, height: float
 ) -> None:
@@ -190,16 +190,20 @@ def test_the_lift_moves_the_shoulder_over_its_documented_heights(
     np.testing.assert_allclose(data.site_xmat[grasp], at_zero.site_xmat[grasp], atol=1e-12)
 
 
-def test_the_column_stays_on_the_base_and_the_torso_slides_over_it(
-    model: mujoco.MjModel,
+def test_the_column_stays_on_the_base_inside_the_torso_at_every_lift(
+    model: mujoco.MjModel, idx: RobotIndices
 ) -> None:
-    low = _at(model, np.r_[-0.34, Q_READY[1:]])
     column, torso = model.geom("column"), model.geom("torso")
     assert model.body(column.bodyid[0]).name == BASE_BODY
     assert model.body(torso.bodyid[0]).name == "torso"
-    # the lowest torso still ends above the chassis top (0.35 m): the column is covered, not hit
-    assert low.geom_xpos[torso.id][2] - torso.size[2] == pytest.approx(0.75 - 0.34)
-    assert low.ncon == 0
+    for lift in (idx.q_lower[LIFT], 0.0, idx.q_upper[LIFT]):
+        data = _at(model, np.r_[lift, STRETCHED[1:]])  # (the ready elbow meets the chassis low)
+        column_top = data.geom_xpos[column.id][2] + column.size[2]
+        torso_bottom = data.geom_xpos[torso.id][2] - torso.size[2]
+        assert column_top == pytest.approx(0.78)  # fixed on the base
+        assert torso_bottom == pytest.approx(0.50 + lift)
+        assert torso_bottom < column_top  # the column never shows
+        assert data.ncon == 0  # the torso sinks into the chassis, its parent's: no contact
 
 
 def test_self_collision_pairs_name_colliding_geoms_that_are_apart_at_ready(
@@ -222,10 +226,12 @@ def test_self_collision_pairs_name_colliding_geoms_that_are_apart_at_ready(
 @pytest.mark.parametrize("q_arm", [STRETCHED, Q_READY], ids=["stretched", "ready"])
 def test_passive_arm_falls_and_settles(model: mujoco.MjModel, q_arm: np.ndarray) -> None:
     data = _at(model, q_arm)
+    # The lift motor carries the torso's and arm's weight (a limp lift would drop the torso and
+    # throw the arm); the arm has zero torque, the base servos zero velocity.
+    lift_motor = RobotIndices.from_model(model).manipulator_actuator_ids[0]
+    data.ctrl[lift_motor] = model.body_subtreemass[model.body("torso").id] * 9.81
     peak_speed = 0.0
-    # 20 s, zero force and torque, base servos at zero velocity: the torso sinks to the lift's
-    # lower end and the limp arm slides off the chassis to the floor, which takes some 15 s
-    for _ in range(20_000):
+    for _ in range(10_000):  # 10 s
         mujoco.mj_step(model, data)
         peak_speed = max(peak_speed, float(np.abs(data.qvel).max()))
     assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))

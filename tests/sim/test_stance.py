@@ -7,19 +7,32 @@ import mujoco
 import numpy as np
 import pytest
 
-from pliant.errors import ParameterError
+from pliant.errors import ParameterError, PliantError
+from pliant.sim.contacts import RobotContacts
 from pliant.sim.kinematics import MujocoKinematics
-from pliant.sim.mechanisms import PRESETS, add_mechanism, drawer
-from pliant.sim.robot import GRASP_SITE, JOINTS, Q_ARM_READY, RobotIndices, load_robot_spec
+from pliant.sim.mechanisms import (
+    PRESETS,
+    Revolute,
+    add_mechanism,
+    cupboard_door,
+    drawer,
+    translated,
+)
+from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices, load_robot_spec
 from pliant.sim.stance import (
+    APPROACHES,
+    CONSTRAINTS,
     PLACEMENT_MARGIN_RAD,
+    START_CLEARANCE_M,
     Placement,
     PlacementError,
+    Stance,
+    _candidate,
     pose_hand,
     rotation_error,
     stance,
 )
-from pliant.sim.world import World
+from pliant.sim.world import World, standing_side
 
 PLACEMENTS = [Placement(), Placement(0.1, -0.1, 0.26), Placement(-0.1, 0.1, -0.26)]
 
@@ -55,7 +68,7 @@ def _compiled(mech):
 
 
 def _pose(model, q):
-    """Data with the robot at q (10,) and everything else at qpos0, after mj_kinematics."""
+    """Data with the robot at q (11,) and everything else at qpos0, after mj_kinematics."""
     data = mujoco.MjData(model)
     data.qpos[RobotIndices.from_model(model).qpos_adr] = q
     mujoco.mj_kinematics(model, data)
@@ -141,20 +154,31 @@ def test_rotation_error_is_antisymmetric(seed):
 # ---------------------------------------------------------------------------- stance
 
 
+def _stance(mech, placement=Placement(), approach="auto"):
+    """stance() on the world of ``mech``, standing on its standing side; also the model, the
+    handle site and the handle frame (closed)."""
+    model, handle = _compiled(mech)
+    result = stance(model, handle, placement, standing_side(mech), approach)
+    R_handle = _pose(model, result.q).site_xmat[handle].reshape(3, 3).copy()
+    return result, model, handle, R_handle
+
+
 @pytest.mark.parametrize("preset", sorted(PRESETS))
 @pytest.mark.parametrize("placement", PLACEMENTS)
 def test_stance_puts_the_grasp_site_on_the_handle_site_inside_the_margins(preset, placement):
-    model, handle = _compiled(PRESETS[preset]())
-    q = stance(model, handle, placement)
+    result, model, handle, R_handle = _stance(PRESETS[preset](), placement)
+    assert isinstance(result, Stance)
+    q = result.q
     assert q.shape == (len(JOINTS),)
+    assert result.approach == "front"  # the presets' handles face the robot
     data = _pose(model, q)
     grasp = model.site(GRASP_SITE).id
     position_error = np.linalg.norm(data.site_xpos[grasp] - data.site_xpos[handle])
-    angle = _angle_between(
-        data.site_xmat[grasp].reshape(3, 3), data.site_xmat[handle].reshape(3, 3)
-    )
+    R_grasp = R_handle @ result.R_handle_grasp  # where the stance holds the handle
+    angle = _angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp)
     assert position_error < 1e-5
     assert angle < 1e-4
+    np.testing.assert_allclose(result.R_handle_grasp.T @ result.R_handle_grasp, np.eye(3), atol=1e-12)
     robot = RobotIndices.from_model(model)
     assert np.all(q[3:] >= robot.q_lower[3:] + PLACEMENT_MARGIN_RAD)
     assert np.all(q[3:] <= robot.q_upper[3:] - PLACEMENT_MARGIN_RAD)
@@ -162,37 +186,197 @@ def test_stance_puts_the_grasp_site_on_the_handle_site_inside_the_margins(preset
 
 @pytest.mark.parametrize("preset", sorted(PRESETS))
 def test_stance_offsets_the_base_in_the_nominal_base_frame(preset):
-    """The placement moves the base from the nominal stance: forward along the handle's
-    approach axis (projected on the floor), lateral to its left, and turns it by yaw_rad."""
-    model, handle = _compiled(PRESETS[preset]())
-    nominal = stance(model, handle, Placement())
+    """The placement moves the base from the nominal stance of the same grasp: forward along the
+    grasp's approach (projected on the floor), lateral to its left, and turns it by yaw_rad. The
+    nominal stance stands on the handle's line along the approach, facing along it.
+
+    (The placed start may hold the bar with the other roll than the nominal start, when that
+    scores better there: the nominal of the same grasp is the private ``_candidate``.)"""
+    mech = PRESETS[preset]()
+    model, handle = _compiled(mech)
+    side = standing_side(mech)
     placement = Placement(forward_m=0.1, lateral_m=-0.05, yaw_rad=0.2)
-    placed = stance(model, handle, placement)
-    approach = _pose(model, nominal).site_xmat[handle].reshape(3, 3)[:2, 0]
-    heading = approach / np.linalg.norm(approach)
+    placed = stance(model, handle, placement, side)
+    data = _pose(model, placed.q)
+    p_handle = data.site_xpos[handle].copy()
+    R_grasp = data.site_xmat[handle].reshape(3, 3) @ placed.R_handle_grasp
+    nominal = _candidate(model, p_handle, R_grasp, Placement(), side)
+    assert nominal.failure is None
+    heading = R_grasp[:2, 0] / np.linalg.norm(R_grasp[:2, 0])
     left = np.array([-heading[1], heading[0]])
-    np.testing.assert_allclose(nominal[2], math.atan2(heading[1], heading[0]), atol=1e-12)
-    np.testing.assert_allclose(placed[:2] - nominal[:2], 0.1 * heading - 0.05 * left, atol=1e-12)
-    np.testing.assert_allclose(placed[2] - nominal[2], 0.2, atol=1e-12)
+    np.testing.assert_allclose(nominal.q[2], math.atan2(heading[1], heading[0]), atol=1e-12)
+    assert (nominal.q[:2] - p_handle[:2]) @ left == pytest.approx(0.0, abs=1e-12)
+    assert (p_handle[:2] - nominal.q[:2]) @ heading > 0.3  # in front of the handle
+    np.testing.assert_allclose(
+        placed.q[:2] - nominal.q[:2], 0.1 * heading - 0.05 * left, atol=1e-12
+    )
+    np.testing.assert_allclose(placed.q[2] - nominal.q[2], 0.2, atol=1e-12)
 
 
 def test_stance_is_deterministic():
     model, handle = _compiled(drawer())
     placement = Placement(0.1, -0.1, 0.26)
-    np.testing.assert_array_equal(
-        stance(model, handle, placement), stance(model, handle, placement)
+    side = standing_side(drawer())
+    a, b = stance(model, handle, placement, side), stance(model, handle, placement, side)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.R_handle_grasp, b.R_handle_grasp)
+    assert a.approach == b.approach
+
+
+# A drawer whose handle stands 6 cm off its front (room for the palm beside the bar), 1 m up:
+# it can be held from the front, from above and from below. A door with the same standoff can
+# be held from the side too.
+HIGH_DRAWER = dataclasses.replace(drawer(), handle_standoff_m=0.06, handle_position_m=(0.765, 0.0, 1.0))
+SIDE_DOOR = dataclasses.replace(cupboard_door(), handle_standoff_m=0.06)
+DOWN, UP = np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 1.0])
+
+
+def _expected_approaches(approach, R_handle):
+    """The approach directions the docs name, from the handle frame alone."""
+    x_h, y_h = R_handle[:, 0], R_handle[:, 1]
+    return {"front": [x_h], "above": [DOWN], "below": [UP], "side": [y_h, -y_h]}[approach]
+
+
+@pytest.mark.parametrize(
+    ("mech", "approach"),
+    [
+        (drawer(), "front"),
+        (HIGH_DRAWER, "front"),
+        (HIGH_DRAWER, "above"),
+        (HIGH_DRAWER, "below"),
+        (cupboard_door(), "front"),
+        (SIDE_DOOR, "side"),
+    ],
+    ids=["drawer-front", "high-front", "high-above", "high-below", "door-front", "door-side"],
+)
+def test_each_approach_holds_the_bar_with_x_along_it_and_z_along_the_bar(mech, approach):
+    """The grasp frame's x is the approach (the front normal inwards, world down or up, along
+    the front), its z the bar either way; the start touches nothing and keeps the clearance."""
+    result, model, handle, R_handle = _stance(mech, approach=approach)
+    assert result.approach == approach
+    R_grasp = R_handle @ result.R_handle_grasp
+    assert any(
+        np.allclose(R_grasp[:, 0], a, atol=1e-9) for a in _expected_approaches(approach, R_handle)
+    ), R_grasp[:, 0]
+    bar = R_handle[:, 2]
+    assert abs(R_grasp[:, 2] @ bar) == pytest.approx(1.0, abs=1e-12)  # z along ±bar
+    np.testing.assert_allclose(np.cross(R_grasp[:, 2], R_grasp[:, 0]), R_grasp[:, 1], atol=1e-12)
+    data = _pose(model, result.q)
+    grasp = model.site(GRASP_SITE).id
+    np.testing.assert_allclose(data.site_xpos[grasp], data.site_xpos[handle], atol=1e-5)
+    assert _angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp) < 1e-4
+    mujoco.mj_forward(model, data)
+    contacts = RobotContacts(model)
+    assert contacts.contacts(data) == ()
+    assert contacts.self_clearance_m(data) >= START_CLEARANCE_M
+    # the base faces along the approach when it is level enough, else towards the device
+    heading = np.array([math.cos(result.q[2]), math.sin(result.q[2])])
+    level = R_grasp[:2, 0]
+    if np.linalg.norm(level) >= 0.5:
+        np.testing.assert_allclose(heading, level / np.linalg.norm(level), atol=1e-12)
+    else:
+        np.testing.assert_allclose(heading, -standing_side(mech)[:2], atol=1e-12)
+
+
+def test_auto_takes_the_first_approach_that_works_in_the_documented_order():
+    assert APPROACHES == ("front", "above", "below", "side")
+    front = _stance(HIGH_DRAWER)[0]
+    assert front.approach == "front"
+    np.testing.assert_array_equal(front.q, _stance(HIGH_DRAWER, approach="front")[0].q)
+    # a cramped handle (3.5 cm standoff) high up: the front works, the palm hits the front from
+    # above; "above" alone refuses
+    cramped = dataclasses.replace(HIGH_DRAWER, handle_standoff_m=0.035)
+    assert _stance(cramped)[0].approach == "front"
+    with pytest.raises(PlacementError) as error:
+        _stance(cramped, approach="above")
+    assert error.value.constraint == "contact"
+
+
+def _oven_door(tilt):
+    """A door hinged at the bottom (axis along −y, tilted by ``tilt`` towards +z)."""
+    return Revolute(
+        hinge_axis=(0.0, -1.0, tilt),
+        hinge_point_m=(0.80, 0.0, 0.45),
+        handle_radius_m=0.35,
+        opening_range_rad=1.6,
+        front_normal=(-1.0, 0.0, 0.0),
+        leaf_size_m=(0.02, 0.40, 0.55),
     )
 
 
-def test_a_vertical_approach_axis_is_refused_with_a_clear_message():
-    """A drawer pulled straight up (a sliding lid): its handle's approach axis points down,
-    there is no floor direction to stand in front of it."""
-    lid = dataclasses.replace(drawer(), axis=(0.0, 0.0, 1.0), handle_bar_axis=(0.0, 1.0, 0.0))
+def _tilted_drawer(tilt):
+    return dataclasses.replace(drawer(), handle_bar_axis=(0.0, 1.0, tilt))
+
+
+@pytest.mark.parametrize("make", [_oven_door, _tilted_drawer], ids=["oven door", "drawer"])
+def test_a_slightly_tilted_horizontal_bar_gets_the_same_grasp(make):
+    """The choice of approach and roll is continuous in the geometry: a bar 1e-5 rad off the
+    horizontal, either way, is held as the exact one, in the world (the handle frame of the oven
+    door flips its z with the sign of the tilt; the grasp must not)."""
+    exact, _, _, R_exact = _stance(make(0.0))
+    R_world_grasp = R_exact @ exact.R_handle_grasp
+    for tilt in (1e-5, -1e-5):
+        tilted, _, _, R_tilted = _stance(make(tilt))
+        assert tilted.approach == exact.approach
+        assert _angle_between(R_tilted @ tilted.R_handle_grasp, R_world_grasp) < 1e-4
+        np.testing.assert_allclose(tilted.q, exact.q, atol=1e-3)
+
+
+def test_the_oven_door_tilt_flips_the_handle_frame_but_not_the_grasp():
+    """The premise of the continuity test above: a −1e-5 tilt turns the handle's z over."""
+    R_up = _stance(_oven_door(1e-5))[3]
+    R_down = _stance(_oven_door(-1e-5))[3]
+    assert R_up[:, 2] @ R_down[:, 2] < -0.99
+
+
+# A chest's lid hinged at its back (axis +y), its front lip at x = 0.80 m, 0.80 m up: the
+# leaf's front faces up.
+LID = Revolute(
+    hinge_axis=(0.0, 1.0, 0.0),
+    hinge_point_m=(1.20, 0.0, 0.80),
+    handle_radius_m=0.40,
+    opening_range_rad=1.7,
+    front_normal=(0.0, 0.0, 1.0),
+    leaf_size_m=(0.02, 0.45, 0.60),
+)
+
+
+def test_a_lid_is_set_up_from_above():
+    """A lid's handle points its x down into the leaf: the hand comes from above, the robot
+    stands on the handle's side of the hinge facing the chest (this used to be refused as "the
+    approach axis is too steep")."""
+    side = standing_side(LID)
+    np.testing.assert_allclose(side, [-1.0, 0.0, 0.0], atol=1e-12)
+    result, model, handle, R_handle = _stance(LID)
+    np.testing.assert_allclose(R_handle[:, 0], DOWN, atol=1e-12)
+    R_grasp = R_handle @ result.R_handle_grasp
+    np.testing.assert_allclose(R_grasp[:, 0], DOWN, atol=1e-9)  # from above
+    assert result.q[2] == pytest.approx(0.0, abs=1e-12)  # facing +x, towards the chest
+    data = _pose(model, result.q)
+    grasp = model.site(GRASP_SITE).id
+    np.testing.assert_allclose(data.site_xpos[grasp], data.site_xpos[handle], atol=1e-5)
+    assert data.site_xpos[grasp][0] > result.q[0] + 0.3  # the hand reaches over the chest front
+    world = World(LID, noise=None)
+    assert world.stance.approach == result.approach
+    assert world.truth().collisions == ()
+
+
+def test_a_sliding_lid_has_no_standing_side_but_is_held_from_above_given_one():
+    """A drawer pulled straight up (its front faces up, no hinge): standing_side cannot tell where
+    to stand; given a side, the stance holds it from above."""
+    lid = dataclasses.replace(
+        drawer(), axis=(0.0, 0.0, 1.0), front_normal=None, handle_position_m=(0.765, 0.0, 0.85)
+    )
+    np.testing.assert_allclose(lid.front_normal, UP)
+    with pytest.raises(PlacementError) as error:
+        standing_side(lid)
+    assert error.value.constraint == "approach"
+    with pytest.raises(PlacementError, match="approach"):
+        World(lid)
     model, handle = _compiled(lid)
-    data = _pose(model, np.r_[0.0, 0.0, 0.0, Q_ARM_READY])
-    np.testing.assert_allclose(data.site_xmat[handle].reshape(3, 3)[:, 0], [0, 0, -1], atol=1e-12)
-    with pytest.raises(PlacementError, match="approach axis is too steep"):
-        stance(model, handle, Placement())
+    result = stance(model, handle, Placement(), np.array([-1.0, 0.0, 0.0]))
+    R_handle = _pose(model, result.q).site_xmat[handle].reshape(3, 3)
+    np.testing.assert_allclose((R_handle @ result.R_handle_grasp)[:, 0], DOWN, atol=1e-9)
 
 
 @pytest.mark.parametrize("preset", sorted(PRESETS))
@@ -200,6 +384,7 @@ def test_a_vertical_approach_axis_is_refused_with_a_clear_message():
 def test_placement_poses_the_hand_on_the_handle_within_limits(preset, placement):
     world = World(PRESETS[preset](), placement)
     q = world.q_start
+    np.testing.assert_array_equal(q, world.stance.q)
     lower, upper = world.robot.q_lower, world.robot.q_upper
     assert np.all(q >= lower) and np.all(q <= upper)
     truth = world.truth()
@@ -207,11 +392,78 @@ def test_placement_poses_the_hand_on_the_handle_within_limits(preset, placement)
     np.testing.assert_allclose(hand, truth.mechanism.p_world_handle, atol=1e-5)
     assert truth.collisions == ()
     assert truth.grasp_held
+    assert world.self_clearance_m() >= START_CLEARANCE_M
 
 
-def test_unreachable_placement_is_refused_with_the_residual():
+# ------------------------------------------------------------------- impossible set-ups
+
+
+def test_placement_error_names_its_constraint():
+    error = PlacementError("clearance", "the arm starts 5 mm from the body")
+    assert isinstance(error, PliantError)
+    assert error.constraint == "clearance"
+    assert str(error) == "clearance: the arm starts 5 mm from the body"
+    assert CONSTRAINTS == ("reach", "joint limit", "contact", "clearance", "approach")
+
+
+def _refusal(mech, placement=Placement(), approach="auto"):
+    with pytest.raises(PlacementError) as error:
+        _stance(mech, placement, approach)
+    assert error.value.constraint in CONSTRAINTS
+    assert str(error.value).startswith(error.value.constraint + ": ")
+    return error.value
+
+
+def test_a_vertical_bar_has_no_approach_from_above_or_below():
+    for approach in ("above", "below"):
+        error = _refusal(cupboard_door(), approach=approach)
+        assert error.constraint == "approach"
+        assert approach in str(error)
+
+
+def test_a_horizontal_bar_on_an_upright_front_has_no_side_approach():
+    assert _refusal(drawer(), approach="side").constraint == "approach"
+
+
+def test_an_unknown_approach_is_a_parameter_error():
+    model, handle = _compiled(drawer())
+    with pytest.raises(ParameterError, match="approach must be one of front, above, below"):
+        stance(model, handle, Placement(), standing_side(drawer()), "diagonal")
+
+
+def test_a_hand_that_would_start_in_the_front_panel_is_refused_as_contact():
+    cramped = dataclasses.replace(HIGH_DRAWER, handle_standoff_m=0.035)
+    error = _refusal(cramped, approach="below")
+    assert error.constraint == "contact"
+    assert "palm" in str(error)
+
+
+def test_a_start_with_the_arm_close_to_the_body_is_refused_as_clearance():
+    """A low handle held from above: the forearm comes down along the torso, 1 cm off it."""
+    low = dataclasses.replace(HIGH_DRAWER, handle_position_m=(0.765, 0.0, 0.5))
+    error = _refusal(low, approach="above")
+    assert error.constraint == "clearance"
+    assert f"at least {START_CLEARANCE_M * 1e3:.0f} mm" in str(error)
+
+
+def test_a_placement_too_far_back_is_refused_with_the_residual():
+    error = _refusal(drawer(), Placement(forward_m=-0.3, lateral_m=-0.3))
+    assert error.constraint in ("reach", "joint limit")
+    assert "residual" in str(error)
     with pytest.raises(PlacementError, match="residual"):
-        World(drawer(), Placement(forward_m=-0.3, lateral_m=0.3))
+        World(drawer(), Placement(forward_m=-0.3, lateral_m=-0.3))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="pliant bug: stance() reports a handle far out of the workspace (3 m up; the shoulder "
+    "reaches 1.20 m at most, the arm 0.8 m) as 'joint limit', not 'reach': _unreached() names "
+    "'joint limit' whenever the IK ends with any joint on its bound, and an arm stretched "
+    "towards an unreachable target always does, so 'reach' is never reported",
+)
+def test_a_handle_3_m_up_is_refused_as_out_of_reach():
+    error = _refusal(translated(drawer(), (0.0, 0.0, 2.25)))
+    assert error.constraint == "reach"
 
 
 # ---------------------------------------------------------------------------- pose_hand
@@ -230,11 +482,12 @@ def hand():
 
 
 FREE_MASKS = {
-    "arm": [False] * 3 + [True] * 7,
-    "base_xy_and_arm": [True, True, False] + [True] * 7,
-    "base_only": [True] * 3 + [False] * 7,
-    "shoulder_and_wrist": [False] * 3 + [True, True, False, False, False, True, True],
-    "random": list(np.random.default_rng(3).random(10) < 0.5),
+    "manipulator": [False] * 3 + [True] * 8,
+    "arm": [False] * 4 + [True] * 7,
+    "base_xy_and_manipulator": [True, True, False] + [True] * 8,
+    "base_only": [True] * 3 + [False] * 8,
+    "lift_shoulder_and_wrist": [False] * 3 + [True, True, True, False, False, False, True, True],
+    "random": list(np.random.default_rng(3).random(11) < 0.5),
 }
 
 
@@ -244,12 +497,12 @@ def test_pose_hand_never_moves_joints_that_are_not_free(hand, mask, pull):
     kinematics, limits = hand
     free = np.array(FREE_MASKS[mask])
     rng = np.random.default_rng(11)
-    q0 = np.r_[0.1, -0.05, 0.1, Q_ARM_READY]
-    q_goal = q0 + free * np.r_[rng.uniform(-0.1, 0.1, 3), rng.uniform(-0.3, 0.3, 7)]
+    q0 = np.r_[0.1, -0.05, 0.1, Q_READY]
+    q_goal = q0 + free * np.r_[rng.uniform(-0.1, 0.1, 4), rng.uniform(-0.3, 0.3, 7)]
     goal = kinematics.evaluate(q_goal)
     target = (goal.p_world_hand.copy(), goal.R_world_hand.copy())
     q, residual = pose_hand(
-        kinematics, q0, target, free, limits, pull_to=Q_ARM_READY if pull else None
+        kinematics, q0, target, free, limits, pull_to=Q_READY if pull else None
     )
     np.testing.assert_array_equal(q[~free], q0[~free])
     assert np.abs(q[free] - q0[free]).max() > 1e-3  # the free joints did the work
@@ -259,12 +512,12 @@ def test_pose_hand_never_moves_joints_that_are_not_free(hand, mask, pull):
 
 def test_pose_hand_reaches_a_reachable_pose_and_reports_the_residual(hand):
     kinematics, limits = hand
-    free = np.array([False] * 3 + [True] * 7)
-    q_goal = np.r_[0.0, 0.0, 0.0, Q_ARM_READY + 0.2]
+    free = np.array([False] * 3 + [True] * 8)
+    q_goal = np.r_[0.0, 0.0, 0.0, Q_READY + 0.2]
     goal = kinematics.evaluate(q_goal)
     target = (goal.p_world_hand.copy(), goal.R_world_hand.copy())
     q, residual = pose_hand(
-        kinematics, np.r_[0.0, 0.0, 0.0, Q_ARM_READY], target, free, limits, None
+        kinematics, np.r_[0.0, 0.0, 0.0, Q_READY], target, free, limits, None
     )
     reached = kinematics.evaluate(q)
     assert residual[0] < 1e-6 and residual[1] < 1e-5
@@ -275,11 +528,34 @@ def test_pose_hand_reaches_a_reachable_pose_and_reports_the_residual(hand):
 def test_pose_hand_does_not_clip_a_fixed_joint_outside_the_limits(hand):
     kinematics, limits = hand
     upper = limits[1]
-    free = np.array([False] * 3 + [True] * 7)
-    free[4] = False  # arm_2 fixed ...
-    q0 = np.r_[0.0, 0.0, 0.0, Q_ARM_READY]
-    q0[4] = upper[1] + 0.5 * PLACEMENT_MARGIN_RAD  # ... inside the margin, above `upper`
+    free = np.array([False] * 3 + [True] * 8)
+    free[5] = False  # arm_2 fixed ...
+    q0 = np.r_[0.0, 0.0, 0.0, Q_READY]
+    q0[5] = upper[2] + 0.5 * PLACEMENT_MARGIN_RAD  # ... inside the margin, above `upper`
     target_q = q0 + free * 0.1
     goal = kinematics.evaluate(target_q)
     q, _ = pose_hand(kinematics, q0, (goal.p_world_hand, goal.R_world_hand), free, limits, None)
-    assert q[4] == q0[4]
+    assert q[5] == q0[5]
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.7, -2.0])
+def test_pose_hand_moves_the_base_only_along_the_base_line(hand, angle):
+    """With ``base_line``, base x and y move as one coordinate along it: the hand goal 8 cm
+    ahead and 5 cm to the side is reached with the base on the line and the arm taking the rest."""
+    kinematics, limits = hand
+    line = np.array([math.cos(angle), math.sin(angle)])
+    q0 = np.r_[0.2, -0.1, 0.3, Q_READY]
+    start = kinematics.evaluate(q0)
+    R_yaw = _axis_angle([0.0, 0.0, 1.0], 0.3)
+    goal_p = start.p_world_hand + R_yaw @ [0.08, 0.05, 0.02]
+    free = np.r_[True, True, False, [True] * 8]
+    q, residual = pose_hand(
+        kinematics, q0, (goal_p, start.R_world_hand), free, limits, Q_READY, base_line=line
+    )
+    assert residual[0] < 1e-6 and residual[1] < 1e-5
+    moved = q[:2] - q0[:2]
+    assert abs(moved[0] * line[1] - moved[1] * line[0]) < 1e-12  # on the line
+    assert q[2] == q0[2]
+    free_base, _ = pose_hand(kinematics, q0, (goal_p, start.R_world_hand), free, limits, Q_READY)
+    off_line = free_base[:2] - q0[:2]
+    assert abs(off_line[0] * line[1] - off_line[1] * line[0]) > 1e-4  # without it, it leaves

@@ -11,11 +11,15 @@ import pytest
 
 from pliant.sim.mechanisms import PRESETS, Latch, drawer
 from pliant.sim.sensors import ForceTorqueNoise
-from pliant.sim.world import SELF_CLEARANCE_CAP_M, World
+from pliant.sim.contacts import SELF_CLEARANCE_CAP_M
+from pliant.sim.world import World
 
 NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
-KP = np.array([1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0])
-KD = np.array([30.0, 30.0, 15.0, 15.0, 1.0, 1.0, 1.0])
+# lift [N/m, N·s/m], then the arm [N·m/rad, N·m·s/rad]
+KP = np.array([20000.0, 1500.0, 1500.0, 800.0, 800.0, 100.0, 100.0, 100.0])
+KD = np.array([1500.0, 30.0, 30.0, 15.0, 15.0, 1.0, 1.0, 1.0])
+N_BASE = 3
+LIFT = 3  # the lift's index in q
 
 
 class Holder:
@@ -24,7 +28,7 @@ class Holder:
     def __init__(self, world):
         self.world = world
         self.alpha = 1.0 - math.exp(-2.0 * math.pi * 20.0 * world.control_dt_s)
-        self.v = np.zeros(7)
+        self.v = np.zeros(8)
 
     def tick(self):
         world = self.world
@@ -83,12 +87,18 @@ def test_sensor_noise_is_seeded_and_measurement_is_quantised():
     ma, mb = a.measure(), b.measure()
     np.testing.assert_array_equal(ma.wrench_sensor, mb.wrench_sensor)
     # Motor-side encoders: one count is 2π/(4096 · gear ratio) at the joint.
-    counts = ma.q[3:] / (2.0 * math.pi / (4096 * 100))
+    counts = ma.q[4:] / (2.0 * math.pi / (4096 * 100))
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
     joint_side = World(drawer(), encoder_gear_ratio=1.0).measure()
-    counts = joint_side.q[3:] / (2.0 * math.pi / 4096)
+    counts = joint_side.q[4:] / (2.0 * math.pi / 4096)
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)
-    assert np.abs(joint_side.q[3:] - ma.q[3:]).max() > 1e-4
+    assert np.abs(joint_side.q[4:] - ma.q[4:]).max() > 1e-4
+    # The lift's encoder counts 10 µm whatever the arm's gear ratio; so do x and y.
+    for m in (ma, joint_side):
+        counts = m.q[[0, 1, LIFT]] / 1e-5
+        np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    assert ma.q[LIFT] == joint_side.q[LIFT]
+    assert abs(ma.q[LIFT] - a.q_start[LIFT]) <= 0.5e-5
     assert not np.array_equal(World(drawer(), seed=8).measure().wrench_sensor, ma.wrench_sensor)
 
 
@@ -96,7 +106,7 @@ def test_collisions_are_reported():
     world = World(drawer(), noise=NO_NOISE)
     world.release_grasp()
     for _ in range(1500):  # the arm falls limp onto the robot's own base or the furniture
-        world.step(np.zeros(7), np.zeros(3))
+        world.step(np.zeros(8), np.zeros(3))
     assert world.truth().collisions
 
 
@@ -105,9 +115,9 @@ def test_self_clearance_is_the_arm_to_body_distance_and_negative_in_contact():
     assert 0.02 < world.self_clearance_m() <= SELF_CLEARANCE_CAP_M  # the preset's stance
     model, data = world.model, world.data
     folded = world.q_start.copy()
-    folded[3:] = (-0.8, 1.0, -1.5, 2.4, 0.0, 0.0, 0.0)  # forearm swung in, wrist at the torso
+    folded[3:] = (0.0, -0.8, 1.0, -1.5, 2.4, 0.0, 0.0, 0.0)  # forearm in, wrist at the torso
     clear = folded.copy()
-    clear[6] = 1.5  # the elbow less flexed: the hand stays in front of the torso
+    clear[7] = 1.5  # the elbow less flexed: the hand stays in front of the torso
     for q, touching in ((folded, True), (clear, False)):
         data.qpos[world.robot.qpos_adr] = q
         mujoco.mj_forward(model, data)
