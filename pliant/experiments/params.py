@@ -36,6 +36,18 @@ OBSTACLE_DAMPER = CollisionAvoidanceParams(
 BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d / k_b (1–5 cm)
 
 
+LIMIT_MARGIN_FRACTION = 0.2
+"""The null-space repulsion from a joint limit starts this share of the joint's range from it:
+early enough on long arcs (a lid, an oven door) for the redundancy to wind the arm away before a
+wrist or shoulder joint ends on its stop."""
+
+
+def _limit_margins(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Per joint, :data:`LIMIT_MARGIN_FRACTION` of its range; 0.1 for an unlimited joint."""
+    span = upper - lower
+    return np.where(np.isfinite(span), LIMIT_MARGIN_FRACTION * np.nan_to_num(span), 0.1)
+
+
 def controller_params(
     model: object,
     v_d_m_s: float,
@@ -94,6 +106,7 @@ def controller_params(
             joint_weights=np.r_[[BASE_WEIGHT] * 3, weights],
             hand_in_base_m=HAND_IN_BASE_M,
             base_follow_gain_1_s=BASE_FOLLOW_GAIN_1_S,
+            limit_margin_rad=_limit_margins(robot.q_lower, robot.q_upper),
             collision=CollisionAvoidanceParams(),
             obstacles=OBSTACLE_DAMPER,
         )

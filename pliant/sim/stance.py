@@ -41,6 +41,10 @@ APPROACHES = ("front", "above", "below", "side")
 START_CLEARANCE_M = 0.02
 """Least distance between the arm and the robot's base, column or torso at the start [m]."""
 
+COMFORTABLE_MARGIN = 0.05
+"""A grasp whose smallest joint margin (a share of the joint's range, at the start and at the
+goal) reaches this is comfortable: ``auto`` takes the first approach that has one."""
+
 CONSTRAINTS = ("reach", "joint limit", "contact", "clearance", "approach")
 """What can make a start impossible (:attr:`PlacementError.constraint`)."""
 
@@ -138,11 +142,12 @@ def stance(
     placement: Placement,
     side: np.ndarray,
     approach: str = "auto",
+    goal: tuple[int, float] | None = None,
 ) -> Stance:
     """The start of a trial: where the base stands and how the hand holds the handle.
 
-    For the approach (or, with ``auto``, each of :data:`APPROACHES` in turn until one works)
-    and each of its directions and both grasp rolls (the grasp's z along ``+bar`` or ``−bar``),
+    For the approach (or, with ``auto``, every one of :data:`APPROACHES`) and each of its
+    directions and both grasp rolls (the grasp's z along ``+bar`` or ``−bar``),
     the nominal stance is found by whole-body pose IK with the base heading fixed (facing along
     the approach, or towards the device from ``side`` when the approach is steep): base
     (x, y), lift and arm move so that the hand is on the handle with the manipulator as close
@@ -152,6 +157,9 @@ def stance(
     (contact) and the arm keeps :data:`START_CLEARANCE_M` from the robot's body (clearance).
     Of the valid starts, the one with the largest smallest margin wins: a rule that is
     continuous in the geometry, so a slightly tilted axis gets the same grasp as an exact one.
+    With ``goal``, the margin also counts the end of the motion: the same grasp posed, by a
+    whole-body IK, on the handle where the goal puts it (the set-up chooses the grasp a person
+    would, knowing which way the handle will turn; the controller never learns it).
 
     Args:
         model: the compiled world (robot and mechanism), in its initial (closed) state.
@@ -159,6 +167,8 @@ def stance(
         placement: the offsets from the nominal stance.
         side: horizontal unit vector (3,) from the handle towards where the robot stands.
         approach: ``front``, ``above``, ``below``, ``side`` or ``auto``.
+        goal: (qpos address of the mechanism's joint, the opening the trial aims at [m or rad]),
+            or None to judge the start alone.
 
     Raises:
         PlacementError: no valid start; ``constraint`` names what failed first for the best
@@ -168,24 +178,64 @@ def stance(
     mujoco.mj_kinematics(model, data)
     p_handle = data.site_xpos[handle_site].copy()
     R_handle = data.site_xmat[handle_site].reshape(3, 3).copy()
+    end = None
+    if goal is not None:
+        data.qpos[goal[0]] = goal[1]
+        mujoco.mj_kinematics(model, data)
+        end = (data.site_xpos[handle_site].copy(), data.site_xmat[handle_site].reshape(3, 3).copy())
     names = APPROACHES if approach == "auto" else (approach,)
-    tried = []
+    tried, valid = [], []
     for name in names:
-        candidates = [
-            _candidate(model, p_handle, grasp_frame(a, sign * R_handle[:, 2]), placement, side)
-            for a in approach_directions(R_handle, name)
-            for sign in (1.0, -1.0)
-        ]
-        valid = [c._replace(approach=name) for c in candidates if c.failure is None]
-        if valid:
-            best = max(valid, key=lambda c: c.score)
-            return Stance(best.q, name, R_handle.T @ best.R_world_grasp)
-        tried += candidates
+        for a in approach_directions(R_handle, name):
+            for sign in (1.0, -1.0):
+                R_grasp = grasp_frame(a, sign * R_handle[:, 2])
+                candidate = _candidate(model, p_handle, R_grasp, placement, side)._replace(
+                    approach=name
+                )
+                tried.append(candidate)
+                if candidate.failure is None:
+                    valid.append(_at_the_end(model, candidate, R_handle, end))
+    if valid:
+        # The first approach (in the order of APPROACHES) whose best grasp keeps a comfortable
+        # margin, else the best of all: a person grasps from the front when it works.
+        good = [c for c in valid if c.score >= COMFORTABLE_MARGIN]
+        if good:
+            first = min(names.index(c.approach) for c in good)
+            good = [c for c in good if names.index(c.approach) == first]
+        best = max(good or valid, key=lambda c: c.score)
+        return Stance(best.q, best.approach, R_handle.T @ best.R_world_grasp)
     if not tried:
         raise PlacementError(
             "approach", f"no {approach} approach to a bar along {R_handle[:, 2].round(2)}"
         )
     raise max(tried, key=lambda c: c.score).failure
+
+
+def _at_the_end(
+    model: mujoco.MjModel,
+    candidate: _Candidate,
+    R_handle: np.ndarray,
+    end: tuple[np.ndarray, np.ndarray] | None,
+) -> _Candidate:
+    """``candidate`` scored also at the end of the motion (:func:`stance`): its score is the
+    smaller of its start's and the end pose's joint margin, −1 if the end is out of reach."""
+    if end is None:
+        return candidate
+    p_end, R_end = end
+    R_grasp = R_end @ (R_handle.T @ candidate.R_world_grasp)  # the same grasp, turned
+    robot = RobotIndices.from_model(model)
+    lower, upper = robot.q_lower[N_BASE:], robot.q_upper[N_BASE:]
+    limits = (lower + PLACEMENT_MARGIN_RAD, upper - PLACEMENT_MARGIN_RAD)
+    kinematics = MujocoKinematics(model, GRASP_SITE, JOINTS)
+    whole_body = np.r_[True, True, True, [True] * N_ARM]
+    q, residual = pose_hand(
+        kinematics, candidate.q, (p_end, R_grasp), whole_body, limits, pull_to=candidate.q[N_BASE:]
+    )
+    if residual[0] > 1e-3 or residual[1] > 1e-2:
+        return candidate._replace(score=-1.0)
+    arm = q[N_BASE:]
+    margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
+    return candidate._replace(score=min(candidate.score, margin))
 
 
 def _unreached(q: np.ndarray, limits: tuple[np.ndarray, np.ndarray], what: str) -> PlacementError:

@@ -37,14 +37,13 @@ from pliant.sim.mechanisms import (
     MechanismState,
     Revolute,
     add_mechanism,
+    goal,
     mechanism_state,
 )
 from pliant.sim.robot import (
-    BASE_BODY,
     GRASP_SITE,
     GRIPPER_BODY,
     JOINTS,
-    TORSO_BODY,
     RobotIndices,
     load_robot_spec,
     robot_model,
@@ -73,7 +72,13 @@ LIFT_RESOLUTION_M = 1e-5
 
 PROXIMITY_RANGE_M = 0.25
 """Range of the base's proximity sensing (a laser scanner at the chassis, sonars on the torso):
-furniture closer than this to the chassis, lift column or torso is reported [m]."""
+furniture closer than this to a range probe on the chassis or torso outline is reported [m]."""
+
+PROXIMITY_PERIOD_S = 0.02
+"""Scan period of the proximity sensing [s] (50 Hz, a laser scanner's rate)."""
+
+PROBE_PREFIX = "probe_"
+"""Name prefix of the range-probe geoms of ``robot.xml`` (points of the chassis and torso)."""
 
 BASE_LINEAR_RESOLUTION_M = 1e-5
 """Resolution of the base odometry in x and y [m] (wheel encoders through the kinematics)."""
@@ -209,7 +214,8 @@ class World:
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._contacts = RobotContacts(self.model)
-        self._proximity_pairs = self._base_furniture_pairs()
+        self._proximity_pairs = self._probe_furniture_pairs()
+        self._proximity: BaseProximity | None = None  # the last reading, held between scans
         self._fromto = np.empty(6)
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._views = _Views(self.data, self)
@@ -222,8 +228,14 @@ class World:
         joint = REVOLUTE_RESOLUTION_RAD / gear
         resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, joint, LIFT_RESOLUTION_M, [joint] * 7]
         self.encoders = Encoders(resolution)
+        goal_joint = (int(self.model.joint(self.names.joint).qposadr[0]), goal(mechanism))
         self.stance = stance(
-            self.model, self._handle_site, self.placement, standing_side(mechanism), approach
+            self.model,
+            self._handle_site,
+            self.placement,
+            standing_side(mechanism),
+            approach,
+            goal_joint,
         )
         self.q_start = self.stance.q
         self._spring.hold(self.stance.R_handle_grasp)
@@ -231,23 +243,20 @@ class World:
 
     # ---------------------------------------------------------------------------- set-up
 
-    def _base_furniture_pairs(self) -> tuple[tuple[int, int], ...]:
-        """(robot body geom, furniture geom) pairs the proximity sensing watches."""
+    def _probe_furniture_pairs(self) -> tuple[tuple[int, tuple[int, ...]], ...]:
+        """(range probe geom, the furniture geoms it watches) for the proximity sensing."""
         model = self.model
-        body = {model.body(BASE_BODY).id, model.body(TORSO_BODY).id}
         furniture = {
             model.body(self.names.static_body).id,
             model.body(self.names.moving_body).id,
         }
-        robot = [
-            g for g in range(model.ngeom) if model.geom_bodyid[g] in body and model.geom_contype[g]
-        ]
-        device = [
+        probes = [g for g in range(model.ngeom) if model.geom(g).name.startswith(PROBE_PREFIX)]
+        device = tuple(
             g
             for g in range(model.ngeom)
             if model.geom_bodyid[g] in furniture and model.geom_contype[g]
-        ]
-        return tuple((r, f) for r in robot for f in device)
+        )
+        return tuple((probe, device) for probe in probes)
 
     def reset(self) -> None:
         """Back to the start: mechanism closed, arm on the handle, grasp held, at rest, no
@@ -262,6 +271,8 @@ class World:
         self.latch.update(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self.grasp_held = True
+        self._proximity = None
+        self._next_scan_s = 0.0
         self._spring.reset()
         self._grasp_wrench = np.zeros(6)
         self.handle_push_n = np.zeros(3)
@@ -387,29 +398,39 @@ class World:
         return Measurement(reading.q, reading.qdot, wrench, self._base_proximity())
 
     def _base_proximity(self) -> BaseProximity:
-        """Furniture near the chassis, column and torso: the base's range sensing."""
+        """Furniture near the chassis and torso outline, scanned every
+        :data:`PROXIMITY_PERIOD_S` (the reading is held in between): for each range probe, the
+        nearest furniture point within :data:`PROXIMITY_RANGE_M`."""
+        if self._proximity is not None and self.data.time < self._next_scan_s - 1e-9:
+            return self._proximity
+        self._next_scan_s = self.data.time + PROXIMITY_PERIOD_S
         model, data, fromto = self.model, self.data, self._fromto
         x, y, yaw = self._views.qpos_robot[:N_BASE].tolist()
         c, s = math.cos(yaw), math.sin(yaw)
         found = []
-        for robot_geom, furniture_geom in self._proximity_pairs:
-            distance = mujoco.mj_geomDistance(
-                model, data, robot_geom, furniture_geom, PROXIMITY_RANGE_M, fromto
-            )
-            if distance >= PROXIMITY_RANGE_M:
+        for probe, device in self._proximity_pairs:
+            nearest, points = PROXIMITY_RANGE_M, None
+            for furniture_geom in device:
+                distance = mujoco.mj_geomDistance(
+                    model, data, probe, furniture_geom, nearest, fromto
+                )
+                if distance < nearest:
+                    nearest, points = distance, fromto.tolist()
+            if points is None:
                 continue
-            rx, ry, rz, ox, oy, oz = fromto.tolist()
-            sign = 1.0 if distance >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
-            dx, dy, dz = sign * (rx - ox), sign * (ry - oy), sign * (rz - oz)
+            rx, ry, _, ox, oy, _ = points
+            sign = 1.0 if nearest >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
+            dx, dy = sign * (rx - ox), sign * (ry - oy)
             horizontal = math.hypot(dx, dy)
-            if horizontal < 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz) or horizontal < 1e-9:
-                continue  # an obstacle above or below: not in the sensor's plane
+            if horizontal < 1e-9:
+                continue  # an obstacle right above or below: not in the scan's plane
             px, py = rx - x, ry - y
             found.append(
-                (distance, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
+                (nearest, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
             )
         rows = np.array(found, dtype=float).reshape(-1, 5)
-        return BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
+        self._proximity = BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
+        return self._proximity
 
     def truth(self) -> GroundTruth:
         """Ground truth for evaluation only; never feed it to the controller."""
