@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from pliant import cli
 from pliant.experiments.protocol import paper_protocol
+from pliant.sim.mechanisms import load_mechanism
+from pliant.sim.stance import CONSTRAINTS, PlacementError
+from pliant.sim.world import World
 
 runner = CliRunner()
 
@@ -113,3 +118,134 @@ def test_console_entry_point_turns_usage_errors_into_one_line():
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and "--v-d" in lines[0]
+
+
+# ----------------------------------------------------------------------------- pliant run options
+
+
+def run_spec(tmp_path: Path, args: list[str]) -> dict:
+    """``pliant run ARGS --out tmp/run`` (short), its result.json."""
+    out = tmp_path / "run"
+    result = runner.invoke(cli.app, ["run", *args, "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return json.loads((out / "result.json").read_text())
+
+
+def test_the_run_options_reach_the_spec(tmp_path: Path) -> None:
+    args = [
+        "drawer",
+        "--time-limit",
+        "0.3",
+        "--d0-error-deg",
+        "20",
+        "--d0-roll-deg",
+        "90",
+        "--goal",
+        "0.3",
+        "--forward",
+        "0.05",
+        "--lateral",
+        "-0.04",
+        "--yaw-deg",
+        "5",
+        "--approach",
+        "front",
+    ]
+    data = run_spec(tmp_path, args)
+    spec = data["spec"]
+    assert spec["d0_error_deg"] == pytest.approx(20.0)
+    assert spec["d0_roll_deg"] == pytest.approx(90.0)
+    assert spec["d0"] is None
+    assert spec["goal"] == 0.3 and data["goal"] == 0.3  # metres for a slide
+    assert spec["placement"] == pytest.approx(
+        {"forward_m": 0.05, "lateral_m": -0.04, "yaw_rad": math.radians(5.0)}
+    )
+    assert spec["time_limit_s"] == 0.3 and data["sim_time_s"] <= 0.3 + 1e-9
+    assert spec["approach"] == "front"  # not auto
+
+
+def test_the_run_defaults_reach_the_spec(tmp_path: Path) -> None:
+    spec = run_spec(tmp_path, ["drawer", "--time-limit", "0.3"])["spec"]
+    assert spec["d0_error_deg"] == pytest.approx(45.0) and spec["d0_roll_deg"] == 0.0
+    assert spec["d0"] is None and spec["approach"] == "auto"
+    assert spec["placement"] == {"forward_m": 0.0, "lateral_m": 0.0, "yaw_rad": 0.0}
+    assert spec["goal"] == pytest.approx(0.36)  # the mechanism's own: 90 % of 0.40 m
+
+
+def test_an_explicit_d0_and_a_hinge_goal_in_degrees_reach_the_spec(tmp_path: Path) -> None:
+    data = run_spec(
+        tmp_path, ["cupboard_door", "--time-limit", "0.3", "--d0", "0,-1,-1", "--goal", "60"]
+    )
+    s = math.sqrt(0.5)
+    assert data["spec"]["d0"] == pytest.approx([0.0, -s, -s])
+    assert data["spec"]["goal"] == pytest.approx(math.radians(60.0))  # degrees for a hinge
+    assert data["goal"] == pytest.approx(math.radians(60.0))
+    with np.load(tmp_path / "run" / "series.npz") as series:  # the controller starts from it
+        np.testing.assert_allclose(series["direction"][0], [0.0, -s, -s], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--d0", "1,2"], "--d0 must be three numbers 'x,y,z', got '1,2'"),
+        (["--d0", "1,2,3,4"], "--d0 must be three numbers"),
+        (["--d0", "a,b,c"], "--d0 must be three numbers"),
+        (["--d0", "0,0,0"], "d0 must be a non-zero vector"),
+        (["--approach", "sideways"], "approach must be one of front, above, below, side or auto"),
+        (["--goal", "0.5"], "goal must be in (0, 0.4]"),  # beyond the drawer's end stop
+        (["--forward", "0.5"], "forward_m"),
+        (["--lateral", "-0.4"], "lateral_m"),
+        (["--yaw-deg", "60"], "yaw_rad"),
+        (["--d0-error-deg", "90"], "d0_error_rad"),
+        (["--time-limit", "-1"], "time_limit_s"),
+    ],
+)
+def test_a_bad_run_option_exits_2_with_one_line(args: list[str], needle: str) -> None:
+    result = runner.invoke(cli.app, ["run", "drawer", *args])
+    assert result.exit_code == 2, result.output
+    assert needle in one_line_error(result)
+
+
+def test_a_hinge_goal_beyond_the_end_stop_exits_2() -> None:
+    result = runner.invoke(cli.app, ["run", "microwave_door", "--goal", "110"])  # range 100°
+    assert result.exit_code == 2
+    assert "goal must be in" in one_line_error(result)
+
+
+def test_a_set_up_that_cannot_be_reached_exits_2_naming_the_constraint(tmp_path: Path) -> None:
+    path = tmp_path / "high.toml"
+    path.write_text(
+        'type = "prismatic"\naxis = [-1.0, 0.0, 0.0]\n'
+        "handle_position_m = [0.765, 0.0, 3.0]\ntravel_m = 0.4\n"  # a handle 3 m up
+    )
+    with pytest.raises(PlacementError) as raised:
+        World(load_mechanism(path))
+    constraint = raised.value.constraint
+    assert constraint in CONSTRAINTS
+    result = runner.invoke(cli.app, ["run", str(path), "--out", str(tmp_path / "run")])
+    assert result.exit_code == 2
+    assert f"cannot set up the trial: {constraint}: " in one_line_error(result)
+    assert not (tmp_path / "run" / "result.json").exists()
+
+
+def test_an_approach_the_handle_does_not_offer_exits_2_naming_it() -> None:
+    result = runner.invoke(cli.app, ["run", "drawer", "--approach", "side"])
+    assert result.exit_code == 2
+    assert "cannot set up the trial: approach: no side approach" in one_line_error(result)
+
+
+def test_run_help_lists_the_new_options() -> None:
+    result = runner.invoke(cli.app, ["run", "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0
+    for flag in (
+        "--d0-error-deg",
+        "--d0-roll-deg",
+        "--d0",
+        "--goal",
+        "--forward",
+        "--lateral",
+        "--yaw-deg",
+        "--time-limit",
+        "--approach",
+    ):
+        assert flag in result.output, flag

@@ -19,6 +19,7 @@ from pliant.control.controller import ControllerParams, ControlOutput, WholeBody
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.ik import WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
+from pliant.control.limits import BaseProximity, CollisionAvoidanceParams
 from pliant.control.operator import MechanismOperator, OperatorParams
 from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import Status, SupervisorParams
@@ -567,3 +568,90 @@ def test_closed_loop_finds_a_drawer_rail_45_degrees_off_d0():
     across = float(np.linalg.norm(e - along * PULL))
     assert across < 1e-3, f"the hand left the rail by {across * 1e3:.2f} mm"
     assert 1.0 < f_max < PARAMS.supervisor.force_limit_n, f"peak rail force {f_max:.1f} N"
+
+
+# --- the base's range sensing ----------------------------------------------------------------
+
+OBSTACLES = CollisionAvoidanceParams(
+    min_distance_m=0.04, detection_distance_m=0.12, approach_speed_m_s=0.1
+)
+HEADING = np.array([math.cos(Q0[2]), math.sin(Q0[2])])  # (2,) the base's heading at Q0
+CHASSIS_FRONT = np.array([[0.3, 0.22], [0.3, 0.0], [0.3, -0.22]])  # (3, 2) base frame [m]
+_R0 = np.array([[HEADING[0], -HEADING[1]], [HEADING[1], HEADING[0]]])  # (2, 2) base at Q0
+WALL = Q0[:2] + _R0 @ CHASSIS_FRONT[1] + 0.10 * HEADING  # 10 cm ahead of the front, across
+
+
+def _wall_proximity(q: np.ndarray) -> BaseProximity:
+    """What a range sensor on the chassis' front reports of WALL, with the base at q."""
+    c, s = math.cos(q[2]), math.sin(q[2])
+    points = q[:2] + CHASSIS_FRONT @ np.array([[c, s], [-s, c]])  # (3, 2) world
+    distance = (WALL - points) @ HEADING
+    return BaseProximity(distance, CHASSIS_FRONT.copy(), np.tile(-HEADING, (3, 1)))
+
+
+def _driven_at_the_wall(sense: bool, seconds: float = 4.0, dt: float = 2e-3):
+    """The hand pulled forward at v_d (d0 along the heading), the base following it (the
+    base follow of Sec. II-D), towards WALL; the joints follow q̇_d exactly. Returns the
+    distances over time, the hand's travel and the most rows the IK enforced in a tick."""
+    forward = np.r_[HEADING, 0.0]
+    hand = ROBOT.evaluate(Q0)
+    p = hand.p_world_hand[:2] - Q0[:2]
+    in_base = np.array([HEADING @ p, HEADING[0] * p[1] - HEADING[1] * p[0]])
+    params = make_params(d0=forward)
+    ik = dataclasses.replace(
+        params.ik, obstacles=OBSTACLES, hand_in_base_m=in_base, base_follow_gain_1_s=2.0
+    )
+    ctrl = started(dataclasses.replace(params, ik=ik))
+    q, qdot = Q0.copy(), np.zeros(N)
+    distances, rows = [], 0
+    for _ in range(round(seconds / dt)):
+        kin = ROBOT.evaluate(q)
+        proximity = _wall_proximity(q) if sense else None
+        out = ctrl.step(
+            dt, q, qdot, reading(kin.R_world_hand), np.zeros(N_ARM), base_proximity=proximity
+        )
+        assert out.supervisor.status is Status.RUNNING, out.supervisor.reason
+        rows = max(rows, out.ik.active_rows)
+        qdot = out.qdot_d
+        q = q + dt * qdot
+        distances.append(float(_wall_proximity(q).distance_m.min()))
+    travel = (ROBOT.evaluate(q).p_world_hand - hand.p_world_hand) @ forward
+    return np.array(distances), float(travel), rows
+
+
+def test_a_base_driven_at_a_wall_stops_at_the_dampers_distance():
+    """Sensed, the wall holds the base at the damper's safety distance (4 cm) while the arm
+    takes the hand on at v_d; unsensed, the same base drives into the wall."""
+    distances, travel, rows = _driven_at_the_wall(sense=True)
+    assert rows >= 1, "the wall's rows must have been enforced"
+    assert distances.min() >= OBSTACLES.min_distance_m - 1e-4
+    assert distances[-1] == pytest.approx(OBSTACLES.min_distance_m, abs=2e-3)
+    assert distances[0] > OBSTACLES.detection_distance_m - 0.05  # it came from afar
+    assert travel == pytest.approx(4.0 * V_D, abs=2e-3)  # the hand went on regardless
+    blind, blind_travel, blind_rows = _driven_at_the_wall(sense=False)
+    assert blind_rows == 0
+    assert blind.min() < 0.0, "without the reading the base must reach the wall (the premise)"
+    assert blind_travel == pytest.approx(travel, abs=2e-3)
+
+
+def test_base_proximity_is_ignored_without_the_obstacle_damper():
+    """Without params.ik.obstacles a reading changes nothing; with it, a wall 5 cm ahead slows
+    the base's approach to the damper's bound in the very first tick."""
+    near = BaseProximity(np.array([0.05]), np.array([[0.3, 0.0]]), -HEADING[None, :])
+    forward = np.r_[HEADING, 0.0]
+    params = make_params(d0=forward)
+    plain, seen = started(params), started(params)
+    a = still_step(plain)
+    b = still_step(seen, base_proximity=near)
+    np.testing.assert_array_equal(a.qdot_d, b.qdot_d)
+    damped = dataclasses.replace(params, ik=dataclasses.replace(params.ik, obstacles=OBSTACLES))
+    free = still_step(started(damped))
+    held = still_step(started(damped), base_proximity=near)
+    slope = OBSTACLES.approach_speed_m_s / (
+        OBSTACLES.detection_distance_m - OBSTACLES.min_distance_m
+    )
+    bound = slope * (0.05 - OBSTACLES.min_distance_m)  # how fast it may close [m/s]
+    closing = lambda out: float(HEADING @ out.qdot_d[:2])  # noqa: E731
+    assert closing(free) > bound + 1e-3, "the test needs a base that would close faster"
+    assert closing(held) == pytest.approx(bound, abs=1e-9)
+    assert held.ik.active_rows == 1

@@ -8,9 +8,12 @@ import pytest
 
 from pliant.control.kinematics import Distances
 from pliant.control.limits import (
+    BaseProximity,
     CollisionAvoidanceLimit,
     CollisionAvoidanceParams,
     Constraint,
+    base_obstacle_distances,
+    merge_constraints,
 )
 from pliant.errors import ParameterError
 
@@ -190,3 +193,93 @@ def test_no_repulsion_without_gain_or_near_pairs():
     off = CollisionAvoidanceLimit(dataclasses.replace(PARAMS, repulsion_gain_1_s=0.0))
     assert off.repulsion(D) is None
     assert off.constraint(D) is not None  # the rows stay without the repulsion
+
+
+# --- the base's obstacles ----------------------------------------------------------------------
+
+
+def _wall_distance(q, point_base, wall_point, wall_normal):
+    """Distance of the base-fixed ``point_base`` (2,) from the wall through ``wall_point`` with
+    unit ``wall_normal`` (2,) pointing to the robot's side, with the base at q (x, y, yaw, ...)."""
+    c, s = math.cos(q[2]), math.sin(q[2])
+    p = q[:2] + np.array(
+        [c * point_base[0] - s * point_base[1], s * point_base[0] + c * point_base[1]]
+    )
+    return float((p - wall_point) @ wall_normal)
+
+
+def _proximity(q, points, walls):
+    """The BaseProximity a range sensor reports: each point's distance and the wall's normal."""
+    distances = [_wall_distance(q, p, w0, n) for p, (w0, n) in zip(points, walls, strict=True)]
+    return BaseProximity(
+        np.array(distances), np.array(points, dtype=float), np.array([n for _, n in walls])
+    )
+
+
+def _unit2(angle):
+    return np.array([math.cos(angle), math.sin(angle)])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_base_obstacle_rows_agree_with_finite_differences_of_a_wall_distance(seed):
+    """Points on the chassis (its corners, its front) before walls in random directions, the base
+    at a random pose: each row is ∂d/∂q, x and y and the turn, and zero for lift and arm."""
+    rng = np.random.default_rng(seed)
+    q = np.r_[rng.uniform(-2.0, 2.0, 2), rng.uniform(-math.pi, math.pi), rng.uniform(-1, 1, 8)]
+    points = [(0.3, 0.22), (0.3, -0.22), (0.3, 0.0), (-0.3, 0.1)]
+    walls = [(rng.uniform(-3.0, 3.0, 2), _unit2(rng.uniform(-math.pi, math.pi))) for _ in points]
+    rows = base_obstacle_distances(_proximity(q, points, walls), q)
+    assert isinstance(rows, Distances)
+    assert rows.J.shape == (4, 11) and rows.distance_m.shape == (4,)
+    assert rows.pairs == (("base", "obstacle"),) * 4
+    np.testing.assert_array_equal(rows.J[:, 3:], 0.0)
+    h = 1e-6
+    for i, (point, (w0, n)) in enumerate(zip(points, walls, strict=True)):
+        for j in range(3):
+            step = np.zeros(11)
+            step[j] = h
+            fd = (
+                _wall_distance(q + step, point, w0, n) - _wall_distance(q - step, point, w0, n)
+            ) / (2 * h)
+            assert rows.J[i, j] == pytest.approx(fd, abs=1e-8), (i, j)
+    np.testing.assert_array_equal(rows.distance_m, _proximity(q, points, walls).distance_m)
+
+
+def test_base_obstacle_rows_by_hand():
+    """A wall 0.2 m ahead of the front-left corner (0.3, 0.22) of a base turned 90°: driving
+    along the heading (+y in the world) closes it 1:1, along x not at all, and a left turn swings
+    the corner back, away from the wall (the corner moves at ψ̇ ẑ × R p)."""
+    q = np.array([1.0, 2.0, math.pi / 2, 0.1])
+    # base-frame corner (0.3, 0.22) → world offset R p = (−0.22, 0.3); the wall ahead (+y) faces −y
+    proximity = BaseProximity(np.array([0.2]), np.array([[0.3, 0.22]]), np.array([[0.0, -1.0]]))
+    rows = base_obstacle_distances(proximity, q)
+    # ẑ × (−0.22, 0.3) = (−0.3, −0.22): a left turn moves the corner back (−y), ḋ = +0.22 ψ̇
+    np.testing.assert_allclose(rows.J, [[0.0, -1.0, 0.22, 0.0]], atol=1e-15)
+
+
+def test_no_obstacles_give_no_rows():
+    empty = BaseProximity(np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
+    rows = base_obstacle_distances(empty, np.zeros(11))
+    assert rows.distance_m.shape == (0,) and rows.J.shape == (0, 11) and rows.pairs == ()
+    assert CollisionAvoidanceLimit(PARAMS).constraint(rows) is None
+
+
+def test_a_near_wall_row_is_damped_like_any_pair():
+    """The damper treats an obstacle row as a self-collision pair: 3 cm from the wall the base
+    may approach it at ξ/2 along the wall's normal, and no faster."""
+    q = np.array([0.0, 0.0, 0.0, 0.2])
+    ahead = BaseProximity(np.array([0.03]), np.array([[0.3, 0.0]]), np.array([[-1.0, 0.0]]))
+    rows = CollisionAvoidanceLimit(PARAMS).constraint(base_obstacle_distances(ahead, q))
+    np.testing.assert_allclose(rows.G, [[1.0, 0.0, 0.0, 0.0]], atol=1e-15)  # −J: forward closes
+    np.testing.assert_allclose(rows.h, [SLOPE * (0.03 - 0.01)], rtol=1e-12)
+    assert rows.G @ [0.05, 0.0, 0.0, 0.0] == pytest.approx(rows.h[0])  # 5 cm/s: on the bound
+
+
+def test_merge_constraints_stacks_the_rows_and_passes_none_through():
+    a = Constraint(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), np.array([0.1, 0.2]))
+    b = Constraint(np.array([[0.0, 0.0, -1.0]]), np.array([-0.05]))
+    merged = merge_constraints(a, b)
+    np.testing.assert_array_equal(merged.G, np.vstack((a.G, b.G)))
+    np.testing.assert_array_equal(merged.h, [0.1, 0.2, -0.05])
+    assert merge_constraints(a, None) is a and merge_constraints(None, b) is b
+    assert merge_constraints(None, None) is None

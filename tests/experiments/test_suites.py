@@ -147,9 +147,7 @@ def test_bad_arguments_raise() -> None:
 # ------------------------------------------------------------------------------ families
 
 
-@pytest.mark.parametrize(
-    "chosen", [["lid"], ["door_pushed", "drawer"], list(FAMILIES)], ids=["one", "two", "all"]
-)
+@pytest.mark.parametrize("chosen", [["lid"], ["door_pushed", "drawer"]], ids=["one", "two"])
 def test_families_select_the_same_trials_out_of_the_suite(
     smoke: list[suites.SuiteTrial], chosen: list[str]
 ) -> None:

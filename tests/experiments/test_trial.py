@@ -29,7 +29,7 @@ from pliant.experiments.trial import (
 from pliant.sim.mechanisms import Latch, cupboard_door, drawer, microwave_door
 from pliant.sim.mechanisms import goal as default_goal
 from pliant.sim.mechanisms.spec import DOOR_GOAL_RAD, DRAWER_GOAL_FRACTION
-from pliant.sim.stance import Placement, PlacementError
+from pliant.sim.stance import APPROACHES, CONSTRAINTS, Placement, PlacementError
 
 SHORT_S = 0.5  # simulated seconds of a closed-loop test trial
 METRICS = {
@@ -432,11 +432,19 @@ def test_the_same_spec_and_world_give_identical_series(runs: dict, name: str) ->
 # ----------------------------------------------------------------------------- approach, d0
 
 
-@pytest.mark.parametrize("approach", ["front", "above", "below"])
-def test_the_approach_reaches_the_world(approach: str) -> None:
-    world = build_world(TrialSpec(drawer(), approach=approach))
-    assert world.stance.approach == approach
-    assert world.collisions() == ()
+@pytest.mark.parametrize("mechanism", [drawer(), cupboard_door()], ids=["drawer", "cupboard"])
+def test_the_approach_reaches_the_world(mechanism) -> None:
+    built = []
+    for approach in APPROACHES:
+        try:
+            world = build_world(TrialSpec(mechanism, approach=approach))
+        except PlacementError as error:  # that approach gives no valid start: never another
+            assert error.constraint in CONSTRAINTS
+            continue
+        assert world.stance.approach == approach
+        assert world.collisions() == ()
+        built.append(approach)
+    assert "front" in built and len(built) >= 2  # a choice that matters (auto takes front)
 
 
 def test_auto_takes_the_first_approach_with_a_valid_start() -> None:

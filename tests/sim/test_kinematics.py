@@ -381,7 +381,9 @@ def controller_ik():
     direction = method("gated").direction(0.05, 0.5, np.array([-1.0, 0.0, 0.0]))
     params = controller_params(robot_model(), 0.05, direction, q_comfort_arm=Q_CUPBOARD[3:])
     assert params.ik.collision is not None
-    return params.ik
+    # The joint-limit repulsion at the default 0.1 band: the trials' wider bands keep this
+    # push's elbow off the torso on their own, and the damper is what is tested here.
+    return dataclasses.replace(params.ik, limit_margin_rad=0.1)
 
 
 def test_without_the_damper_the_push_drives_the_elbow_into_the_torso(controller_ik) -> None:

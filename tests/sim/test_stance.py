@@ -154,10 +154,11 @@ def test_rotation_error_is_antisymmetric(seed):
 # ---------------------------------------------------------------------------- stance
 
 
-def _stance(mech, placement=Placement(), approach="auto"):
+def _stance(mech, placement=None, approach="auto"):
     """stance() on the world of ``mech``, standing on its standing side; also the model, the
     handle site and the handle frame (closed)."""
     model, handle = _compiled(mech)
+    placement = Placement() if placement is None else placement
     result = stance(model, handle, placement, standing_side(mech), approach)
     R_handle = _pose(model, result.q).site_xmat[handle].reshape(3, 3).copy()
     return result, model, handle, R_handle
@@ -178,7 +179,9 @@ def test_stance_puts_the_grasp_site_on_the_handle_site_inside_the_margins(preset
     angle = _angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp)
     assert position_error < 1e-5
     assert angle < 1e-4
-    np.testing.assert_allclose(result.R_handle_grasp.T @ result.R_handle_grasp, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(
+        result.R_handle_grasp.T @ result.R_handle_grasp, np.eye(3), atol=1e-12
+    )
     robot = RobotIndices.from_model(model)
     assert np.all(q[3:] >= robot.q_lower[3:] + PLACEMENT_MARGIN_RAD)
     assert np.all(q[3:] <= robot.q_upper[3:] - PLACEMENT_MARGIN_RAD)
@@ -226,7 +229,9 @@ def test_stance_is_deterministic():
 # A drawer whose handle stands 6 cm off its front (room for the palm beside the bar), 1 m up:
 # it can be held from the front, from above and from below. A door with the same standoff can
 # be held from the side too.
-HIGH_DRAWER = dataclasses.replace(drawer(), handle_standoff_m=0.06, handle_position_m=(0.765, 0.0, 1.0))
+HIGH_DRAWER = dataclasses.replace(
+    drawer(), handle_standoff_m=0.06, handle_position_m=(0.765, 0.0, 1.0)
+)
 SIDE_DOOR = dataclasses.replace(cupboard_door(), handle_standoff_m=0.06)
 DOWN, UP = np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 1.0])
 
@@ -406,9 +411,9 @@ def test_placement_error_names_its_constraint():
     assert CONSTRAINTS == ("reach", "joint limit", "contact", "clearance", "approach")
 
 
-def _refusal(mech, placement=Placement(), approach="auto"):
+def _refusal(mech, placement=None, approach="auto"):
     with pytest.raises(PlacementError) as error:
-        _stance(mech, placement, approach)
+        _stance(mech, Placement() if placement is None else placement, approach)
     assert error.value.constraint in CONSTRAINTS
     assert str(error.value).startswith(error.value.constraint + ": ")
     return error.value
@@ -447,19 +452,18 @@ def test_a_start_with_the_arm_close_to_the_body_is_refused_as_clearance():
 
 
 def test_a_placement_too_far_back_is_refused_with_the_residual():
-    error = _refusal(drawer(), Placement(forward_m=-0.3, lateral_m=-0.3))
-    assert error.constraint in ("reach", "joint limit")
-    assert "residual" in str(error)
-    with pytest.raises(PlacementError, match="residual"):
+    with pytest.raises(PlacementError) as error:
         World(drawer(), Placement(forward_m=-0.3, lateral_m=-0.3))
+    assert error.value.constraint in ("reach", "joint limit")
+    assert "residual" in str(error.value)
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="pliant bug: stance() reports a handle far out of the workspace (3 m up; the shoulder "
-    "reaches 1.20 m at most, the arm 0.8 m) as 'joint limit', not 'reach': _unreached() names "
-    "'joint limit' whenever the IK ends with any joint on its bound, and an arm stretched "
-    "towards an unreachable target always does, so 'reach' is never reported",
+    reason="pliant bug: stance() reports a handle far out of the workspace (3 m up: the highest "
+    "shoulder plus the whole arm fall 0.9 m short) as 'joint limit', not 'reach': "
+    "_unreached() names 'joint limit' whenever the IK ends with any joint on its bound, and an "
+    "arm stretched towards an unreachable target always does, so 'reach' is never reported",
 )
 def test_a_handle_3_m_up_is_refused_as_out_of_reach():
     error = _refusal(translated(drawer(), (0.0, 0.0, 2.25)))
@@ -501,9 +505,7 @@ def test_pose_hand_never_moves_joints_that_are_not_free(hand, mask, pull):
     q_goal = q0 + free * np.r_[rng.uniform(-0.1, 0.1, 4), rng.uniform(-0.3, 0.3, 7)]
     goal = kinematics.evaluate(q_goal)
     target = (goal.p_world_hand.copy(), goal.R_world_hand.copy())
-    q, residual = pose_hand(
-        kinematics, q0, target, free, limits, pull_to=Q_READY if pull else None
-    )
+    q, residual = pose_hand(kinematics, q0, target, free, limits, pull_to=Q_READY if pull else None)
     np.testing.assert_array_equal(q[~free], q0[~free])
     assert np.abs(q[free] - q0[free]).max() > 1e-3  # the free joints did the work
     start = kinematics.evaluate(q0)
@@ -516,9 +518,7 @@ def test_pose_hand_reaches_a_reachable_pose_and_reports_the_residual(hand):
     q_goal = np.r_[0.0, 0.0, 0.0, Q_READY + 0.2]
     goal = kinematics.evaluate(q_goal)
     target = (goal.p_world_hand.copy(), goal.R_world_hand.copy())
-    q, residual = pose_hand(
-        kinematics, np.r_[0.0, 0.0, 0.0, Q_READY], target, free, limits, None
-    )
+    q, residual = pose_hand(kinematics, np.r_[0.0, 0.0, 0.0, Q_READY], target, free, limits, None)
     reached = kinematics.evaluate(q)
     assert residual[0] < 1e-6 and residual[1] < 1e-5
     np.testing.assert_allclose(np.linalg.norm(reached.p_world_hand - target[0]), residual[0])

@@ -9,10 +9,18 @@ import mujoco
 import numpy as np
 import pytest
 
-from pliant.sim.mechanisms import PRESETS, Latch, drawer
-from pliant.sim.sensors import ForceTorqueNoise
+from pliant.control.limits import BaseProximity, base_obstacle_distances
 from pliant.sim.contacts import SELF_CLEARANCE_CAP_M
-from pliant.sim.world import World
+from pliant.sim.mechanisms import PRESETS, Latch, Revolute, cupboard_door, drawer
+from pliant.sim.sensors import ForceTorqueNoise
+from pliant.sim.stance import Placement, PlacementError
+from pliant.sim.world import (
+    PROBE_PREFIX,
+    PROXIMITY_PERIOD_S,
+    PROXIMITY_RANGE_M,
+    World,
+    standing_side,
+)
 
 NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
 # lift [N/m, N·s/m], then the arm [N·m/rad, N·m·s/rad]
@@ -129,3 +137,157 @@ def test_self_clearance_is_the_arm_to_body_distance_and_negative_in_contact():
 def test_bad_parameters_fail_with_the_parameter_name():
     with pytest.raises(ValueError, match="control_dt_s"):
         World(drawer(), control_dt_s=0.0015)
+
+
+# ---------------------------------------------------------------------------- set-up
+
+
+def test_standing_side_is_in_front_of_the_device_or_by_the_hinge_of_a_lid():
+    np.testing.assert_allclose(standing_side(drawer()), [-1.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(standing_side(cupboard_door()), [-1.0, 0.0, 0.0], atol=1e-12)
+    turned = dataclasses.replace(drawer(), axis=(-0.6, 0.0, 0.8), front_normal=(-0.6, 0.0, 0.8))
+    np.testing.assert_allclose(standing_side(turned), [-1.0, 0.0, 0.0], atol=1e-12)
+    lid = Revolute(
+        hinge_axis=(0.0, 1.0, 0.0),
+        hinge_point_m=(1.2, 0.0, 0.8),
+        handle_radius_m=0.4,
+        opening_range_rad=1.7,
+        front_normal=(0.0, 0.0, 1.0),
+        leaf_size_m=(0.02, 0.45, 0.6),
+    )
+    np.testing.assert_allclose(standing_side(lid), lid.handle_direction, atol=1e-12)
+    sliding_lid = dataclasses.replace(drawer(), axis=(0.0, 0.0, 1.0), front_normal=None)
+    with pytest.raises(PlacementError) as error:
+        standing_side(sliding_lid)
+    assert error.value.constraint == "approach"
+
+
+def test_the_world_takes_the_approach_and_holds_the_stance_grasp():
+    """The world poses the robot by the stance of its approach, and the grasp spring holds the
+    stance's grasp frame: a start rolled by π (the bar in the fingers the other way up) is at
+    rest in the spring, as a start along the handle frame is."""
+    side_door = dataclasses.replace(cupboard_door(), handle_standoff_m=0.06)
+    assert World(side_door, approach="side").stance.approach == "side"
+    with pytest.raises(PlacementError) as error:
+        World(cupboard_door(), approach="above")
+    assert error.value.constraint == "approach"
+    world = World(cupboard_door(), Placement(0.1, -0.1, 0.26), noise=NO_NOISE)
+    np.testing.assert_allclose(world.stance.R_handle_grasp, np.diag([1.0, -1.0, -1.0]), atol=1e-9)
+    hold(world, 0.3)
+    truth = world.truth()
+    assert truth.grasp_held
+    assert np.linalg.norm(truth.wrench_world[3:]) < 0.3  # [N·m]; π off would release (15 N·m)
+    assert np.linalg.norm(truth.wrench_world[:3]) < 3.0
+
+
+# ---------------------------------------------------------------------------- base proximity
+
+CHASSIS_HALF = (0.30, 0.22)  # the chassis' half length and width [m] (robot.xml)
+PLINTH_FRONT_X = 0.82  # the drawer preset's plinth: from the floor up to its carcass, front x [m]
+
+
+def _scan(world, x, y, yaw):
+    """The base moved to (x, y, yaw), lift and arm as at the start, and a fresh scan (the
+    reading is held for PROXIMITY_PERIOD_S): what measure() reports of the furniture."""
+    q = world.q_start.copy()
+    q[:N_BASE] = (x, y, yaw)
+    world.data.qpos[world.robot.qpos_adr] = q
+    mujoco.mj_forward(world.model, world.data)
+    world.data.time += PROXIMITY_PERIOD_S
+    return q, world.measure().base_proximity
+
+
+def _probe_radius(world):
+    probes = [
+        g for g in range(world.model.ngeom) if world.model.geom(g).name.startswith(PROBE_PREFIX)
+    ]
+    assert probes
+    return float(world.model.geom_size[probes[0]][0])
+
+
+def _world_x(q, point_base):
+    c, s = math.cos(q[2]), math.sin(q[2])
+    return q[0] + c * point_base[:, 0] - s * point_base[:, 1]
+
+
+@pytest.fixture(scope="module")
+def drawer_world():
+    return World(drawer(), noise=NO_NOISE)
+
+
+@pytest.mark.parametrize(
+    ("y", "yaw", "corner_y"), [(0.0, 0.0, None), (0.05, 0.3, -0.22), (-0.03, -0.3, 0.22)]
+)
+def test_base_proximity_reports_the_plinth_ahead_of_the_chassis(drawer_world, y, yaw, corner_y):
+    """The chassis' front 12 cm (straight) or less (turned: its front corner leads) before the
+    plinth under the drawer: the nearest reading is at that distance (less the probe's radius),
+    seen from the chassis' leading point, from the obstacle towards the robot along −x."""
+    world = drawer_world
+    q, proximity = _scan(world, 0.40, y, yaw)
+    assert isinstance(proximity, BaseProximity)
+    r = _probe_radius(world)
+    lx, ly = CHASSIS_HALF
+    lead = lx if corner_y is None else lx * math.cos(yaw) - corner_y * math.sin(yaw)
+    nearest = int(np.argmin(proximity.distance_m))
+    assert proximity.distance_m[nearest] == pytest.approx(
+        PLINTH_FRONT_X - 0.40 - lead - r, abs=1e-9
+    )
+    np.testing.assert_allclose(proximity.direction_world[nearest], [-1.0, 0.0], atol=1e-9)
+    point = proximity.point_base_m[nearest]
+    if corner_y is None:
+        assert point[0] == pytest.approx(lx + r, abs=1e-9) and abs(point[1]) <= ly + 1e-9
+    else:
+        assert np.linalg.norm(point - [lx, corner_y]) <= r + 1e-9  # on the leading corner
+    # every reading facing the plinth's front: its point lies its distance before that front
+    facing = np.isclose(proximity.direction_world[:, 0], -1.0, atol=1e-9)
+    assert facing.sum() >= 1
+    ends = _world_x(q, proximity.point_base_m[facing]) + proximity.distance_m[facing]
+    np.testing.assert_allclose(ends, PLINTH_FRONT_X, atol=1e-9)
+    assert np.all(proximity.distance_m < PROXIMITY_RANGE_M)
+    np.testing.assert_allclose(np.linalg.norm(proximity.direction_world, axis=1), 1.0, atol=1e-12)
+
+
+def test_base_proximity_is_empty_out_of_range_and_negative_in_contact(drawer_world):
+    world = drawer_world
+    _, far = _scan(world, 0.40 - PROXIMITY_RANGE_M, 0.0, 0.0)  # 0.37 m off: nothing in range
+    assert far.distance_m.shape == (0,) and far.point_base_m.shape == (0, 2)
+    assert far.direction_world.shape == (0, 2)
+    _, near = _scan(world, 0.55, 0.0, 0.0)  # 3 cm into the plinth
+    r = _probe_radius(world)
+    assert near.distance_m.min() == pytest.approx(-0.03 - r, abs=1e-9)
+    inside = near.distance_m < 0.0
+    np.testing.assert_allclose(
+        near.direction_world[inside], [[-1.0, 0.0]] * inside.sum(), atol=1e-9
+    )
+
+
+def test_base_proximity_is_held_between_scans(drawer_world):
+    """The range sensor scans every PROXIMITY_PERIOD_S: in between, measure() repeats the last
+    scan, even though the base moved."""
+    world = drawer_world
+    _, first = _scan(world, 0.40, 0.0, 0.0)
+    q = world.q_start.copy()
+    q[:N_BASE] = (0.45, 0.0, 0.0)
+    world.data.qpos[world.robot.qpos_adr] = q
+    mujoco.mj_forward(world.model, world.data)
+    world.data.time += 0.5 * PROXIMITY_PERIOD_S
+    held = world.measure().base_proximity
+    np.testing.assert_array_equal(held.distance_m, first.distance_m)
+    world.data.time += 0.5 * PROXIMITY_PERIOD_S
+    fresh = world.measure().base_proximity
+    assert fresh.distance_m.min() == pytest.approx(first.distance_m.min() - 0.05, abs=1e-9)
+
+
+def test_base_proximity_rows_predict_how_the_world_distance_changes(drawer_world):
+    """base_obstacle_distances of the world's reading: J q̇ dt is the change of the reported
+    distance when the base moves by q̇ dt (x, y and a turn)."""
+    world = drawer_world
+    q, proximity = _scan(world, 0.40, 0.05, 0.3)
+    rows = base_obstacle_distances(proximity, q)
+    assert rows.J.shape == (len(proximity.distance_m), len(q))
+    np.testing.assert_array_equal(rows.J[:, N_BASE:], 0.0)  # lift and arm do not move the base
+    for step in ([1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4], [-5e-5, 3e-5, -1e-4]):
+        _, moved = _scan(world, *(q[:N_BASE] + step))
+        change = moved.distance_m - rows.distance_m
+        # (to first order: a probe facing a carcass edge, not a face, curves by ~1e-8 here)
+        np.testing.assert_allclose(change, rows.J[:, :N_BASE] @ step, atol=1e-7)
