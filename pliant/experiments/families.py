@@ -85,7 +85,8 @@ COMMON = Common()
 
 @dataclass(frozen=True)
 class DrawerFamily:
-    """Drawers in a fitted carcass on a plinth, pulled or pushed.
+    """Drawers in a fitted carcass on a plinth, pulled or pushed; a pushed one slides into a
+    recess of a wall unit (no plinth: the arm follows it in, the elbow below the hand).
 
     The opening axis is within ``tilt_max_deg`` of -x (pulled; +x when pushed), uniform over
     that cone; the bar is horizontal-ish, perpendicular to the axis; the box is travel +
@@ -145,6 +146,7 @@ class DrawerFamily:
             box_size_m=(depth, width, height),
             handle_length_m=_uniform(rng, COMMON.handle_length_m),
             handle_standoff_m=standoff,
+            plinth=not self.pushed,
             **carcass,
         )
 
@@ -157,7 +159,9 @@ class DoorFamily:
     (-y, axis +z) or ``either`` (drawn); ``pushed`` leaves swing away from the robot. The
     leaf is as tall as its width times ``aspect`` (clipped to ``height_m``), its bottom at
     least 5 cm above the floor, the handle 8 cm from its top and bottom; the axis is on the
-    leaf's front face or up to half its thickness behind it.
+    leaf's front face or up to half its thickness behind it. ``goal_deg`` is the opening that
+    counts as opened: a pushed leaf swings into its cupboard, where a robot that stays outside
+    follows its handle to about 60°.
     """
 
     name: str
@@ -174,6 +178,7 @@ class DoorFamily:
     spring_nm_rad: Range = (0.0, 1.0)
     range_rad: Range = (1.6, 2.2)
     latch_zone_rad: Range = (0.02, 0.04)
+    goal_deg: float = 80.0
 
     def draw(self, rng: np.random.Generator) -> Revolute:
         """One door."""
@@ -200,7 +205,7 @@ class DoorFamily:
             c = 2.0 * PUSHED_CLEARANCE_M  # the forearm follows the handle in, not only the hand
             size = np.array([width + c, width + 2 * PANEL_M + c, height + 2 * PANEL_M])
             R = np.column_stack([-front_normal, u, axis])
-            centre = np.array([offset + thickness + 0.002 + size[0] / 2, width / 2 + c / 2, axial])
+            centre = np.array([thickness - offset + 0.002 + size[0] / 2, width / 2 + c / 2, axial])
             carcass = {"carcass_size_m": size, "carcass_center_m": hinge + R @ centre}
         return Revolute(
             hinge_axis=axis,
@@ -215,6 +220,7 @@ class DoorFamily:
             latch=COMMON.latch(rng, self.latch_zone_rad),
             pushed=self.pushed,
             hinge_offset_m=offset,
+            goal_rad=math.radians(self.goal_deg),
             leaf_size_m=(thickness, width, height),
             leaf_axial_offset_m=axial,
             handle_length_m=_uniform(rng, COMMON.handle_length_m),
@@ -279,6 +285,16 @@ class HorizontalHingeFamily:
             raise ParameterError(f"kind must be bottom, top or lid, got {self.kind!r}")
         weight_torque = mass * GRAVITY_M_S2 * width / 2.0  # [N m] at a horizontal leaf
         spring = balance * weight_torque if sprung and self.kind == "bottom" else 0.0
+        carcass: dict[str, Any] = {}
+        if self.kind == "lid":  # the chest below the lid, as deep as it is wide, above the floor
+            depth = min(width, hinge_z - thickness - 0.02)
+            centre = np.array(
+                [FRONT_X_M + radius - width / 2.0, 0.0, hinge_z - thickness - 0.002 - depth / 2.0]
+            )
+            carcass = {
+                "carcass_size_m": (depth, width + 2 * PANEL_M, length + 2 * PANEL_M),
+                "carcass_center_m": centre,
+            }
         return Revolute(
             hinge_axis=axis,
             hinge_point_m=hinge,
@@ -295,6 +311,7 @@ class HorizontalHingeFamily:
             leaf_size_m=(thickness, width, length),
             handle_length_m=min(_uniform(rng, COMMON.handle_length_m), length - 0.02),
             handle_standoff_m=standoff,
+            **carcass,
         )
 
 
@@ -302,8 +319,8 @@ class HorizontalHingeFamily:
 class SlidingDoorFamily:
     """Panels that slide sideways across the front (a wardrobe or cabinet door).
 
-    The panel slides along ±y (drawn), its vertical bar near the leading edge, in front of a
-    fitted carcass.
+    The panel slides along ±y (drawn), its vertical bar at the middle of its face, in front of
+    a fitted carcass.
     """
 
     name: str
@@ -312,7 +329,7 @@ class SlidingDoorFamily:
     panel_width_m: Range = (0.35, 0.70)
     panel_height_m: Range = (0.50, 1.20)
     mass_kg: Range = (2.0, 8.0)
-    friction_n: Range = (1.0, 6.0)
+    friction_n: Range = (1.0, 4.0)  # below the weakest latch (5 N), as a spec requires
     damping_n_s_m: Range = (0.5, 5.0)
     latch_zone_m: Range = (0.005, 0.015)
 
@@ -364,8 +381,8 @@ FAMILIES: dict[str, Family] = {
             length_m=(0.40, 0.90),
         ),
         SlidingDoorFamily("sliding_door"),
-        DrawerFamily("drawer_pushed", pushed=True, handle_z_m=(0.40, 1.30), travel_m=(0.10, 0.25)),
-        DoorFamily("door_pushed", side="either", pushed=True, radius_m=(0.25, 0.70)),
+        DrawerFamily("drawer_pushed", pushed=True, handle_z_m=(0.70, 1.30), travel_m=(0.10, 0.25)),
+        DoorFamily("door_pushed", side="either", pushed=True, radius_m=(0.25, 0.60), goal_deg=60.0),
     )
 }
 """The families, by name, in the round-robin order of a suite."""
@@ -381,7 +398,7 @@ def family(name: str) -> Family:
 
 def describe_family(chosen: Family) -> dict[str, Any]:
     """The ranges a family draws from, JSON-ready."""
-    return {"kind": type(chosen).__name__, **dataclasses.asdict(chosen)}
+    return {"class": type(chosen).__name__, **dataclasses.asdict(chosen)}
 
 
 def draw_mechanism(rng: np.random.Generator, name: str) -> Mechanism:

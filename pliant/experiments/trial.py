@@ -131,6 +131,8 @@ class TrialSpec:
         set_(self, "d0_error_rad", error)
         set_(self, "d0_roll_rad", checks.real("d0_roll_rad", self.d0_roll_rad))
         if self.d0 is not None:
+            if np.ndim(self.d0) != 1:
+                raise ParameterError(f"d0 must be a vector of 3 numbers, got {self.d0!r}")
             set_(self, "d0", checks.unit_vector("d0", self.d0))
         if self.approach not in (*APPROACHES, "auto"):
             raise ParameterError(

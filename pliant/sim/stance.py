@@ -41,6 +41,10 @@ APPROACHES = ("front", "above", "below", "side")
 START_CLEARANCE_M = 0.02
 """Least distance between the arm and the robot's base, column or torso at the start [m]."""
 
+JOINT_LIMIT_RESIDUAL_M = 0.05
+"""A set-up IK that ends within this of the handle with a joint on its limit failed on the
+joint; farther, the handle is out of reach [m]."""
+
 COMFORTABLE_MARGIN = 0.05
 """A grasp whose smallest joint margin (a share of the joint's range, at the start and at the
 goal) reaches this is comfortable: ``auto`` takes the first approach that has one."""
@@ -238,14 +242,18 @@ def _at_the_end(
     return candidate._replace(score=min(candidate.score, margin))
 
 
-def _unreached(q: np.ndarray, limits: tuple[np.ndarray, np.ndarray], what: str) -> PlacementError:
-    """Why the pose IK fell short: a joint held on its limit (joint limit), or reach."""
+def _unreached(
+    q: np.ndarray, limits: tuple[np.ndarray, np.ndarray], residual_m: float, what: str
+) -> PlacementError:
+    """Why the pose IK fell short: a joint held on its limit a few centimetres from the handle
+    (joint limit), or the handle out of reach (an arm stretched towards it has joints on their
+    limits too)."""
     arm = q[N_BASE:]
     on_limit = [
         JOINTS[N_BASE + i]
         for i in np.flatnonzero((arm <= limits[0] + 1e-6) | (arm >= limits[1] - 1e-6))
     ]
-    if on_limit:
+    if on_limit and residual_m < JOINT_LIMIT_RESIDUAL_M:  # close, but a joint is in the way
         return PlacementError("joint limit", f"{what}: {', '.join(on_limit)} on its limit")
     return PlacementError("reach", what)
 
@@ -276,7 +284,7 @@ def _candidate(
     )
     if residual[0] > 1e-3:
         what = f"no stance in front of the handle at {p_handle.round(3)} reaches it"
-        return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, what))
+        return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, residual[0], what))
     q[:2] += placement.forward_m * heading + placement.lateral_m * left
     q[2] += placement.yaw_rad
     arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
@@ -295,7 +303,7 @@ def _candidate(
             f"{best[0] * 1e3:.1f} mm, {math.degrees(best[1]):.1f}° after "
             f"{PLACEMENT_ATTEMPTS} attempts"
         )
-        return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, what))
+        return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, best[0], what))
     margin = float(np.min(np.minimum(q[N_BASE:] - lower, upper - q[N_BASE:]) / (upper - lower)))
     data = mujoco.MjData(model)
     data.qpos[robot.qpos_adr] = q

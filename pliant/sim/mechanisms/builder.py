@@ -155,10 +155,10 @@ def _prismatic_layout(mech: Prismatic) -> _Layout:
 def _revolute_layout(mech: Revolute) -> _Layout:
     thickness, width, height = mech.leaf_size_m
     s, r, p = mech.handle_standoff_m, mech.handle_radius_m, PANEL_M
-    o = mech.hinge_offset_m  # the leaf's front face behind the axis [m]
+    o = mech.hinge_offset_m  # the axis behind the leaf's front face [m]
     R = _frame_xy(-mech.front_normal, mech.handle_direction)  # z = hinge_axis
     leaf = _Box(
-        np.array([o + thickness / 2.0, width / 2.0, mech.leaf_axial_offset_m]),
+        np.array([thickness / 2.0 - o, width / 2.0, mech.leaf_axial_offset_m]),
         np.array([thickness, width, height]) / 2.0,
     )
     # handle z along the bar, the sign making it point up (as given when the axis is horizontal)
@@ -175,7 +175,7 @@ def _revolute_layout(mech: Revolute) -> _Layout:
         **_spring(mech),
         p_world_body=mech.hinge_point_m,
         R_world_body=R,
-        p_body_handle=np.array([o - s, r, 0.0]),
+        p_body_handle=np.array([-o - s, r, 0.0]),
         R_body_handle=np.diag([1.0, up, up]),
         bar_body=np.array([0.0, 0.0, 1.0]),
         panels=[leaf],

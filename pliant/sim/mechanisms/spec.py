@@ -217,12 +217,13 @@ class Revolute:
     rotation about ``hinge_axis`` first moves the handle along ``+front_normal`` (towards the
     robot; ``pushed`` reverses the rotation, so the leaf swings away); the sign of the axis picks
     a left- or right-hinged door. The device frame is ``(x_d, y_d, z_d) = (-front_normal, u,
-    hinge_axis)``. The axis lies at the leaf: its front face is ``hinge_offset_m`` behind the
-    axis (0: the axis on the front face's edge, as a cabinet hinge; thickness / 2: through the
-    leaf). The leaf spans ``[0, width]`` along u from the axis, its centre is
-    ``leaf_axial_offset_m`` from the handle along the axis. The handle bar, parallel to the axis,
-    is ``handle_radius_m`` from the axis along u and ``handle_standoff_m`` in front of the face:
-    ``hinge_point_m + handle_radius_m · u + (handle_standoff_m − hinge_offset_m) · front_normal``.
+    hinge_axis)``. The axis lies at the leaf, ``hinge_offset_m`` behind its front face (0: the
+    axis on the front face's edge, as a cabinet hinge; thickness / 2: through the leaf's middle;
+    negative, in front of the face, for the unusual case). The leaf spans ``[0, width]`` along u
+    from the axis, its centre is ``leaf_axial_offset_m`` from the handle along the axis. The
+    handle bar, parallel to the axis, is ``handle_radius_m`` from the axis along u and
+    ``handle_standoff_m`` in front of the face: ``hinge_point_m + handle_radius_m · u +
+    (handle_standoff_m + hinge_offset_m) · front_normal``.
 
     Fields: ``hinge_axis`` unit; ``hinge_point_m`` a point of the axis [m] (it sets the handle's
     position along the axis); ``handle_radius_m`` (> 0, <= leaf width) hinge-to-handle distance
@@ -313,7 +314,7 @@ class Revolute:
     @property
     def handle_position_m(self) -> np.ndarray:
         """The handle point (centre of the bar) when closed, world [m], shape (3,)."""
-        lever = self.handle_standoff_m - self.hinge_offset_m  # bar in front of the axis [m]
+        lever = self.handle_standoff_m + self.hinge_offset_m  # bar in front of the axis [m]
         return (
             self.hinge_point_m
             + self.handle_radius_m * self.handle_direction
@@ -323,7 +324,7 @@ class Revolute:
     @property
     def path_radius_m(self) -> float:
         """Radius of the handle's circle about the axis [m]."""
-        return math.hypot(self.handle_radius_m, self.handle_standoff_m - self.hinge_offset_m)
+        return math.hypot(self.handle_radius_m, self.handle_standoff_m + self.hinge_offset_m)
 
 
 Mechanism = Prismatic | Revolute
