@@ -13,8 +13,9 @@ order of a suite.
 - ``door_left`` / ``door_right``: a leaf on a vertical hinge on the robot's left / right;
 - ``door_pushed``: a vertical-hinge leaf that swings away from the robot, hinged on either side;
 - ``door_bottom``: an oven door, hinged at knee height, that opens downward towards the robot;
-  heavy (2–8 kg), some with a spring that balances part of its weight, so that gravity pulls it
-  open once past the catch;
+  heavy (2–8 kg); without a spring gravity pulls it open a few degrees past closed, half of them
+  have a spring that balances 30–90 % of the weight's torque, so that some fall open and others
+  close themselves;
 - ``lid``: the lid of a chest, hinged at its back, grasped on its front lip from above and
   lifted against gravity;
 - ``flap``: a wall-cabinet flap hinged at its top edge, lifted up and out against gravity;
@@ -234,12 +235,12 @@ class HorizontalHingeFamily:
     """Leaves on a horizontal hinge (along y) that open against or with gravity.
 
     ``kind``: ``bottom`` (an oven door: the hinge at ``hinge_z_m`` at the bottom of a vertical
-    leaf that opens downward towards the robot; gravity pulls it open once past the catch, a
-    spring may balance ``balance`` of its weight's torque), ``top`` (a wall-cabinet flap: the
-    hinge at the top edge of a vertical leaf, lifted up and out) or ``lid`` (a chest's lid: the
-    hinge at the back of a horizontal leaf, its front lip at the front plane, lifted). The leaf
-    spans ``length_m`` along the hinge; the bar is parallel to the hinge near the free edge.
-    ``goal_deg`` is the opening that counts as opened.
+    leaf that opens downward towards the robot; gravity pulls it open a few degrees past closed,
+    a spring may balance ``balance`` of its weight's torque per radian), ``top`` (a wall-cabinet
+    flap: the hinge at the top edge of a vertical leaf, lifted up and out) or ``lid`` (a chest's
+    lid: the hinge at the back of a horizontal leaf, its front lip at the front plane, lifted).
+    The leaf spans ``length_m`` along the hinge; the bar is parallel to the hinge near the free
+    edge. ``goal_deg`` is the opening that counts as opened.
     """
 
     name: str

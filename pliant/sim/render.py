@@ -133,6 +133,14 @@ class VideoRecorder:
         self._partial.replace(self.path)
         return self.path
 
+    def abort(self) -> None:
+        """Free the writer and the renderer and delete the unfinished file."""
+        try:
+            self._writer.close()
+        finally:
+            self._renderer.close()
+            self._partial.unlink(missing_ok=True)
+
 
 def _push_scene(mech: Mechanism) -> tuple[mujoco.MjModel, MechanismNames]:
     spec = mujoco.MjSpec()
@@ -188,9 +196,10 @@ def push_open_video(
             mujoco.mj_step(model, data)
             if step % steps_per_frame == 0:
                 recorder.capture(data)
-    finally:
-        out = recorder.close()
-    return out
+    except BaseException:
+        recorder.abort()
+        raise
+    return recorder.close()
 
 
 def main(argv: list[str] | None = None) -> int:

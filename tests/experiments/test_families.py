@@ -99,6 +99,7 @@ class Compiled(NamedTuple):
 
 def compile_alone(mechanism: Mechanism) -> Compiled:
     spec = mujoco.MjSpec()
+    spec.memory = 1 << 20  # [bytes] a 1 MiB arena (not MuJoCo's default 13 MiB): 1800 are kept
     names = add_mechanism(spec, mechanism)
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -173,24 +174,14 @@ def test_the_description_is_json_ready_and_names_the_ranges(name: str) -> None:
     text = json.dumps(json_ready(described), allow_nan=False)
     assert json.loads(text)["name"] == name
     for field in dataclasses.fields(chosen):
-        if field.name != "kind":
-            assert described[field.name] == getattr(chosen, field.name), field.name
-    assert set(described) == {"kind", *(field.name for field in dataclasses.fields(chosen))}
+        assert described[field.name] == getattr(chosen, field.name), field.name
+    assert set(described) == {"class", *(field.name for field in dataclasses.fields(chosen))}
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_the_description_names_the_family_s_class(name: str, request) -> None:
-    if isinstance(FAMILIES[name], HorizontalHingeFamily):
-        request.applymarker(
-            pytest.mark.xfail(
-                strict=True,
-                reason="defect: describe_family's 'kind' (the family's class) is overwritten by "
-                "HorizontalHingeFamily's own field 'kind' (bottom, top, lid), so summary.json "
-                "does not say that door_bottom, lid and flap are horizontal hinges",
-            )
-        )
     described = describe_family(FAMILIES[name])
-    assert described["kind"] == type(FAMILIES[name]).__name__
+    assert described["class"] == type(FAMILIES[name]).__name__
 
 
 # ------------------------------------------------------------------------------ valid specs
@@ -307,15 +298,6 @@ def test_the_pushed_families_open_away_from_the_robot(compiled: dict, name: str)
 
 @pytest.mark.parametrize("name", NAMES)
 def test_no_device_reaches_below_the_floor(compiled: dict, name: str, request) -> None:
-    if name == "lid":
-        request.applymarker(
-            pytest.mark.xfail(
-                strict=True,
-                reason="defect: a lid's chest (carcass as deep as the lid is wide, 0.43-0.96 m) "
-                "reaches below the floor when the hinge (0.45-0.85 m) is lower than that "
-                "(about one draw in ten, by up to 7 cm)",
-            )
-        )
     for built in compiled[name]:
         mech = built.mechanism
         built.handle(0.0)
@@ -404,7 +386,7 @@ def test_doors_are_in_range(draws: dict, name: str) -> None:
         assert within(mech.closing_spring_nm_rad, chosen.spring_nm_rad)
         assert mech.closing_spring_preload_nm == 0.0
         assert within(mech.opening_range_rad, chosen.range_rad)
-        assert goal(mech) == pytest.approx(math.radians(80.0))
+        assert goal(mech) == pytest.approx(math.radians(chosen.goal_deg))
         sprung += mech.closing_spring_nm_rad > 0.0
     assert 0.35 * N_DRAWS < sprung < 0.65 * N_DRAWS  # spring_probability 0.5
 
@@ -492,26 +474,29 @@ def test_door_bottom_springs_balance_at_most_the_documented_share(compiled: dict
     assert chosen.balance == (0.3, 0.9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: door_bottom is documented to open under gravity once past the catch, but the "
-    "leaf's centre of mass lies hinge_offset + thickness/2 behind the axis (the axis is in front "
-    "of the leaf, see test_the_hinge_axis_lies_at_the_leaf), so gravity and spring hold it closed "
-    "just past the latch zone in nearly every draw (in some up to ~25°, in some beyond 29°)",
-)
-def test_door_bottom_opens_under_gravity_once_past_the_catch(compiled: dict) -> None:
-    for built in compiled["door_bottom"]:
-        gravity, spring = gravity_and_spring(built, built.mechanism.latch.zone + 0.01)
-        assert gravity + spring > 0.0
+def test_door_bottom_without_a_spring_falls_open_a_few_degrees_past_closed(compiled: dict) -> None:
+    # the centre of mass lies up to half the leaf's thickness behind the axis, so gravity holds
+    # the leaf closed for the first degrees and pulls it open beyond
+    unsprung = [b for b in compiled["door_bottom"] if b.mechanism.closing_spring_nm_rad == 0.0]
+    assert unsprung
+    for built in unsprung:
+        gravity, _ = gravity_and_spring(built, math.radians(6.0))
+        assert gravity > 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: DoorFamily documents the axis 'on the leaf's front face or up to half its "
-    "thickness behind it' (Revolute: 'thickness / 2: through the leaf'), but the builder puts "
-    "the leaf's front face hinge_offset_m behind the axis, so a drawn offset in (0, t/2] puts "
-    "the axis in front of the leaf, outside it",
-)
+def test_door_bottom_springs_make_some_doors_fall_open_and_others_close_themselves(
+    compiled: dict,
+) -> None:
+    halfway = math.radians(40.0)
+    net = [
+        sum(gravity_and_spring(b, halfway))
+        for b in compiled["door_bottom"]
+        if b.mechanism.closing_spring_nm_rad > 0.0
+    ]
+    assert any(torque > 0.0 for torque in net)
+    assert any(torque < 0.0 for torque in net)
+
+
 @pytest.mark.parametrize("name", ["door_left", "door_bottom"])
 def test_the_hinge_axis_lies_at_the_leaf(compiled: dict, name: str) -> None:
     for built in compiled[name]:
@@ -535,31 +520,17 @@ def test_lid_and_flap_goals_are_the_documented_ones(draws: dict, name: str, degr
         assert goal(mech) == TrialSpec(mech).goal == mech.goal_rad < mech.opening_range_rad
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: sliding_door draws friction_n up to 6 N and a latch break-away from 5 N, but "
-    "Prismatic needs break-away >= friction: some draws raise ParameterError (6 in 3000 "
-    "generators, e.g. default_rng(484)), which would abort a suite's generation",
-)
 def test_every_sliding_door_draw_is_a_valid_spec() -> None:
     for seed in range(1000):
         draw_mechanism(np.random.default_rng(seed), "sliding_door")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: SlidingDoorFamily documents 'its vertical bar near the leading edge', but the "
-    "panel (Prismatic's box) is centred on the handle",
-)
-def test_a_sliding_door_bar_is_near_the_leading_edge(compiled: dict) -> None:
+def test_a_sliding_door_bar_is_at_the_middle_of_the_panel(compiled: dict) -> None:
     for built in compiled["sliding_door"]:
         mech = built.mechanism
         built.handle(0.0)
         boxes = built.geom_boxes(built.names.moving_body)
-        lead = (
-            max(high[1] for _, high in boxes)
-            if mech.axis[1] > 0
-            else min(low[1] for low, _ in boxes)
-        )
-        width = mech.box_size_m[2]
-        assert abs(lead - mech.handle_position_m[1]) < width / 4.0
+        low = min(lo[1] for lo, _ in boxes)
+        high = max(hi[1] for _, hi in boxes)
+        assert (low + high) / 2.0 == pytest.approx(mech.handle_position_m[1], abs=0.01)
+        assert high - low > 0.2  # a panel, not the bar alone

@@ -100,11 +100,6 @@ def test_a_goal_beyond_the_end_stop_raises_naming_goal(mechanism, end: float) ->
         TrialSpec(mechanism, goal=end + 0.05)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect: TrialSpec(d0=1.0) broadcasts a scalar to (1, 1, 1)/√3 instead of refusing "
-    "it (d0 is documented as a vector of shape (3,); checks.unit_vector broadcasts scalars)",
-)
 def test_a_scalar_d0_raises() -> None:
     with pytest.raises(ParameterError, match="d0"):
         TrialSpec(drawer(), d0=1.0)

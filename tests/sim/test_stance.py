@@ -458,13 +458,6 @@ def test_a_placement_too_far_back_is_refused_with_the_residual():
     assert "residual" in str(error.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="pliant bug: stance() reports a handle far out of the workspace (3 m up: the highest "
-    "shoulder plus the whole arm fall 0.9 m short) as 'joint limit', not 'reach': "
-    "_unreached() names 'joint limit' whenever the IK ends with any joint on its bound, and an "
-    "arm stretched towards an unreachable target always does, so 'reach' is never reported",
-)
 def test_a_handle_3_m_up_is_refused_as_out_of_reach():
     error = _refusal(translated(drawer(), (0.0, 0.0, 2.25)))
     assert error.constraint == "reach"

@@ -152,11 +152,11 @@ def test_a_pushed_door_opens_away_from_its_front_normal() -> None:
                 (closed - mech.hinge_point_m) @ mech.hinge_axis, abs=1e-9
             )
     # pulled turns the leaf by +q about the axis, pushed by −q: the bar (r along u, the lever
-    # L = standoff − offset along n, closed) goes to r (u cos q ± n sin q) + L (n cos q ∓ u sin q)
+    # L = standoff + offset along n, closed) goes to r (u cos q ± n sin q) + L (n cos q ∓ u sin q)
     model, data, names = _compiled(door)
     model_p, data_p, names_p = _compiled(pushed)
     u, r = door.handle_direction, door.handle_radius_m
-    lever = door.handle_standoff_m - door.hinge_offset_m
+    lever = door.handle_standoff_m + door.hinge_offset_m
     for q in (0.3, 1.0):
         a = _handle_point(model, data, names, q) - door.hinge_point_m
         b = _handle_point(model_p, data_p, names_p, q) - door.hinge_point_m
@@ -197,9 +197,9 @@ def test_a_pushed_drawer_slides_into_a_carcass_deep_enough_for_it() -> None:
 
 @pytest.mark.parametrize("offset", [0.0, 0.01, -0.02, 0.009])
 def test_hinge_offset_places_the_leaf_and_the_handle_as_documented(offset) -> None:
-    """The leaf's front face lies hinge_offset_m behind the axis (0.009: half the 18 mm leaf, the
-    axis through it), the leaf spans [0, width] along u, the bar is handle_radius_m along u and
-    handle_standoff_m in front of the face."""
+    """The axis lies hinge_offset_m behind the leaf's front face (0.009: half the 18 mm leaf,
+    the axis through it; negative: in front of the face), the leaf spans [0, width] along u,
+    the bar is handle_radius_m along u and handle_standoff_m in front of the face."""
     mech = dataclasses.replace(
         cupboard_door(), hinge_offset_m=offset, leaf_size_m=(0.018, 0.45, 0.70)
     )
@@ -209,12 +209,12 @@ def test_hinge_offset_places_the_leaf_and_the_handle_as_documented(offset) -> No
     leaf = model.geom("mech/panel0").id
     center = data.geom_xpos[leaf] - hinge
     thickness, width, _ = mech.leaf_size_m
-    assert center @ n + thickness / 2.0 == pytest.approx(-offset, abs=1e-12)  # the front face
+    assert center @ n + thickness / 2.0 == pytest.approx(offset, abs=1e-12)  # the front face
     assert center @ u == pytest.approx(width / 2.0, abs=1e-12)
     handle = data.site_xpos[model.site(names.handle_site).id]
     np.testing.assert_allclose(handle, mech.handle_position_m, atol=1e-12)
     np.testing.assert_allclose(
-        handle, hinge + 0.40 * u + (mech.handle_standoff_m - offset) * n, atol=1e-12
+        handle, hinge + 0.40 * u + (mech.handle_standoff_m + offset) * n, atol=1e-12
     )
     assert (handle - hinge - center) @ n - thickness / 2.0 == pytest.approx(
         mech.handle_standoff_m, abs=1e-12

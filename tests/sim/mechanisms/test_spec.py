@@ -125,10 +125,10 @@ def test_goal_is_the_specs_own_or_the_default() -> None:
 
 
 def test_hinge_offset_moves_the_handle_and_the_path_radius() -> None:
-    """The handle is hinge_point + r·u + (standoff − offset)·front_normal."""
+    """The handle is hinge_point + r·u + (standoff + offset)·front_normal."""
     door = dataclasses.replace(cupboard_door(), handle_standoff_m=0.04, hinge_offset_m=0.01)
-    expected = door.hinge_point_m + 0.40 * door.handle_direction + 0.03 * door.front_normal
+    expected = door.hinge_point_m + 0.40 * door.handle_direction + 0.05 * door.front_normal
     np.testing.assert_allclose(door.handle_position_m, expected, atol=1e-15)
-    assert door.path_radius_m == pytest.approx(math.hypot(0.40, 0.03), abs=1e-15)
-    behind = dataclasses.replace(door, hinge_offset_m=-0.02)  # the axis in front of the face
-    assert behind.path_radius_m == pytest.approx(math.hypot(0.40, 0.06), abs=1e-15)
+    assert door.path_radius_m == pytest.approx(math.hypot(0.40, 0.05), abs=1e-15)
+    ahead = dataclasses.replace(door, hinge_offset_m=-0.02)  # the axis in front of the face
+    assert ahead.path_radius_m == pytest.approx(math.hypot(0.40, 0.02), abs=1e-15)
