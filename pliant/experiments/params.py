@@ -66,6 +66,7 @@ def controller_params(
         project: use eq. (3) (True) or the plain eq. (1).
         supervisor: limits and goal; defaults to :class:`SupervisorParams` defaults.
         fixed_base: control the arm alone (7 joints, the base stays put), as in Fig. 5.
+        q_comfort_arm: the arm's comfort posture (8,) [rad, m]; :data:`Q_READY` when None.
     """
     robot = RobotIndices.from_model(model)
     comfort = Q_READY if q_comfort_arm is None else q_comfort_arm

@@ -138,6 +138,7 @@ class _Candidate(NamedTuple):
     R_world_grasp: np.ndarray  # (3, 3)
     score: float  # the start's smallest margin: joint range fraction or clearance / cap
     failure: PlacementError | None  # why it is not a valid start (None: it is)
+    end_posed: bool = True  # the grasp could be posed at the goal, touching nothing
 
 
 def stance(
@@ -162,8 +163,9 @@ def stance(
     Of the valid starts, the one with the largest smallest margin wins: a rule that is
     continuous in the geometry, so a slightly tilted axis gets the same grasp as an exact one.
     With ``goal``, the margin also counts the end of the motion: the same grasp posed, by a
-    whole-body IK, on the handle where the goal puts it (the set-up chooses the grasp a person
-    would, knowing which way the handle will turn; the controller never learns it).
+    whole-body IK, on the handle where the goal puts it, touching nothing there (the set-up
+    chooses the grasp a person would, knowing which way the handle will turn; the controller
+    never learns it).
 
     Args:
         model: the compiled world (robot and mechanism), in its initial (closed) state.
@@ -186,7 +188,11 @@ def stance(
     if goal is not None:
         data.qpos[goal[0]] = goal[1]
         mujoco.mj_kinematics(model, data)
-        end = (data.site_xpos[handle_site].copy(), data.site_xmat[handle_site].reshape(3, 3).copy())
+        end = _End(
+            data.site_xpos[handle_site].copy(),
+            data.site_xmat[handle_site].reshape(3, 3).copy(),
+            data.qpos.copy(),
+        )
     names = APPROACHES if approach == "auto" else (approach,)
     tried, valid = [], []
     for name in names:
@@ -202,11 +208,12 @@ def stance(
     if valid:
         # The first approach (in the order of APPROACHES) whose best grasp keeps a comfortable
         # margin, else the best of all: a person grasps from the front when it works.
-        good = [c for c in valid if c.score >= COMFORTABLE_MARGIN]
+        # Starts whose grasp cannot be posed at the goal come last, by their start's margin.
+        good = [c for c in valid if c.end_posed and c.score >= COMFORTABLE_MARGIN]
         if good:
             first = min(names.index(c.approach) for c in good)
             good = [c for c in good if names.index(c.approach) == first]
-        best = max(good or valid, key=lambda c: c.score)
+        best = max(good or valid, key=lambda c: (c.end_posed, c.score))
         return Stance(best.q, best.approach, R_handle.T @ best.R_world_grasp)
     if not tried:
         raise PlacementError(
@@ -215,31 +222,57 @@ def stance(
     raise max(tried, key=lambda c: c.score).failure
 
 
+class _End(NamedTuple):
+    """The handle where the goal puts it, and the world's qpos there (the robot's entries as
+    in the initial state)."""
+
+    p_world_handle: np.ndarray  # (3,) [m]
+    R_world_handle: np.ndarray  # (3, 3)
+    qpos: np.ndarray  # (nq,)
+
+
 def _at_the_end(
     model: mujoco.MjModel,
     candidate: _Candidate,
     R_handle: np.ndarray,
-    end: tuple[np.ndarray, np.ndarray] | None,
+    end: _End | None,
 ) -> _Candidate:
     """``candidate`` scored also at the end of the motion (:func:`stance`): its score is the
-    smaller of its start's and the end pose's joint margin, −1 if the end is out of reach."""
+    smallest of its start's score and the end pose's joint margin and clearance; it is marked
+    not ``end_posed`` if the end is out of reach or the robot touches something there (e.g. a
+    wrist under a pushed drawer's handle, which meets the carcass's bottom panel as the drawer
+    goes in).
+
+    The end is posed by the whole body; where that drives the base into the furniture (which
+    the base's obstacle damper would not let it do), by the manipulator alone from the start's
+    base pose."""
     if end is None:
         return candidate
-    p_end, R_end = end
+    p_end, R_end = end.p_world_handle, end.R_world_handle
     R_grasp = R_end @ (R_handle.T @ candidate.R_world_grasp)  # the same grasp, turned
     robot = RobotIndices.from_model(model)
     lower, upper = robot.q_lower[N_BASE:], robot.q_upper[N_BASE:]
     limits = (lower + PLACEMENT_MARGIN_RAD, upper - PLACEMENT_MARGIN_RAD)
     kinematics = MujocoKinematics(model, GRASP_SITE, JOINTS)
-    whole_body = np.r_[True, True, True, [True] * N_ARM]
-    q, residual = pose_hand(
-        kinematics, candidate.q, (p_end, R_grasp), whole_body, limits, pull_to=candidate.q[N_BASE:]
-    )
-    if residual[0] > 1e-3 or residual[1] > 1e-2:
-        return candidate._replace(score=-1.0)
-    arm = q[N_BASE:]
-    margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
-    return candidate._replace(score=min(candidate.score, margin))
+    contacts = RobotContacts(model)
+    data = mujoco.MjData(model)
+    data.qpos[:] = end.qpos
+    for base_free in (True, False):
+        free = np.r_[[base_free] * N_BASE, [True] * N_ARM]
+        q, residual = pose_hand(
+            kinematics, candidate.q, (p_end, R_grasp), free, limits, pull_to=candidate.q[N_BASE:]
+        )
+        if residual[0] > 1e-3 or residual[1] > 1e-2:
+            continue
+        data.qpos[robot.qpos_adr] = q
+        mujoco.mj_forward(model, data)
+        if contacts.contacts(data):
+            continue
+        arm = q[N_BASE:]
+        margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
+        clearance = contacts.self_clearance_m(data) / SELF_CLEARANCE_CAP_M
+        return candidate._replace(score=min(candidate.score, margin, clearance))
+    return candidate._replace(end_posed=False)
 
 
 def _unreached(

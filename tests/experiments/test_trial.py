@@ -16,6 +16,7 @@ import pytest
 
 from pliant.errors import ParameterError
 from pliant.experiments.methods import METHODS
+from pliant.experiments.suites import draw_trial, suite_def
 from pliant.experiments.trial import (
     OUTCOMES,
     SAMPLE_EVERY,
@@ -477,3 +478,19 @@ def test_without_d0_the_controller_starts_from_the_error_and_roll() -> None:
         result.series["direction"][0], initial_direction(tangent, error, roll), atol=1e-9
     )
     assert result.series["direction_error_deg"][0] == pytest.approx(30.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("name", "chosen"),
+    [
+        # grasped from below, the wrist would meet the carcass's bottom panel as the drawer goes in
+        ("drawer_pushed-0025", "front"),
+        # from the front or above, the base, held off the chest, cannot follow the lip to 70°
+        ("lid-0022", "side"),
+    ],
+)
+def test_the_stance_takes_an_approach_that_can_be_posed_at_the_goal(name: str, chosen: str) -> None:
+    family, index = name.rsplit("-", 1)
+    trial = draw_trial(suite_def("smoke").seed, int(index))
+    assert trial.family == family
+    assert build_world(trial.spec).stance.approach == chosen

@@ -362,7 +362,9 @@ def test_a_lid_is_set_up_from_above():
     np.testing.assert_allclose(data.site_xpos[grasp], data.site_xpos[handle], atol=1e-5)
     assert data.site_xpos[grasp][0] > result.q[0] + 0.3  # the hand reaches over the chest front
     world = World(LID, noise=None)
-    assert world.stance.approach == result.approach
+    # Knowing the goal (80°), the world's stance holds the lip from the side: from above, the
+    # grasp turned with the lid cannot be posed at the goal (in a trial the arm stops near 30°).
+    assert world.stance.approach == "side"
     assert world.truth().collisions == ()
 
 
