@@ -95,6 +95,8 @@ def controller_params(
             q_comfort_arm=comfort,
             n_base=0,
             joint_weights=weights,
+            limit_margin_rad=_limit_margins(robot.q_lower[3:], robot.q_upper[3:]),
+            collision=CollisionAvoidanceParams(),
         )
     else:
         ik = WholeBodyIKParams(

@@ -282,7 +282,7 @@ def run_trial(
     # that is the controller's own kinematics, whose evaluation at q then serves the tick too.
     robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS)
     kinematics = (
-        MujocoKinematics(robot_model(), GRASP_SITE, MANIPULATOR_JOINTS)
+        MujocoKinematics(robot_model(), GRASP_SITE, MANIPULATOR_JOINTS, SELF_COLLISION_PAIRS)
         if spec.fixed_base
         else robot
     )

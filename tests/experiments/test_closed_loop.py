@@ -4,10 +4,13 @@ Each trial runs the whole chain of Fig. 2 at 1 kHz (sensor models → conditioni
 admittance → whole-body IK → joint PD → torques) and is judged on ground truth only.
 """
 
+import dataclasses
 import math
 
 import pytest
 
+from pliant.experiments.figures import fig5_specs
+from pliant.experiments.suites import draw_trial, suite_def
 from pliant.experiments.trial import TrialSpec, run_trial
 from pliant.sim.mechanisms import PRESETS, drawer
 from pliant.sim.stance import Placement
@@ -72,3 +75,53 @@ def test_a_strong_latch_far_off_d0_is_pushed_open_with_f_over_cos_theta():
     assert result.outcome == "opened", result.reason
     assert 60.0 < result.metrics["peak_force_n"] < 75.0
     assert result.metrics["persistent_f_perp_n"] < 1.0
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "door_bottom-0012",
+        "lid-0004",
+        "flap-0014",
+        "sliding_door-0015",
+        "drawer_pushed-0016",
+        "door_pushed-0008",
+    ],
+)
+def test_a_trial_of_each_new_family_opens_with_small_perpendicular_force(name):
+    """One `smoke` trial per family added for issue 10 (horizontal hinges, sliding, pushed),
+    as the benchmark runs it: gated method, drawn placement, d0 error and controller inputs."""
+    family, index = name.rsplit("-", 1)
+    trial = draw_trial(suite_def("smoke").seed, int(index))
+    assert trial.family == family
+    result = run_trial(trial.spec)
+    assert result.outcome == "opened", result.reason
+    assert result.opening >= trial.spec.goal
+    assert result.metrics["persistent_f_perp_n"] < 1.0
+
+
+@pytest.mark.parametrize("handle_z_m", [0.25, 1.45])
+def test_drawers_at_the_ends_of_the_height_range_open(handle_z_m):
+    """The preset drawer with its handle 0.25 m or 1.45 m above the floor: the torso lift
+    brings the shoulder down to 0.65 m or up to 1.30 m. The robot stands 10 cm back from the
+    nominal stance (nearer, in front of a low handle the hand starts at the chassis)."""
+    mechanism = dataclasses.replace(drawer(), handle_position_m=(0.765, 0.0, handle_z_m))
+    spec = TrialSpec(
+        mechanism,
+        Placement(forward_m=-0.1),
+        v_d_m_s=0.04,
+        window_s=0.5,
+        d0_error_rad=math.radians(45.0),
+        seed=3,
+    )
+    result = run_trial(spec)
+    assert result.outcome == "opened", result.reason
+    assert result.metrics["persistent_f_perp_n"] < 1.0
+
+
+@pytest.mark.parametrize("spec", fig5_specs(), ids=lambda spec: f"T_MA={spec.window_s:g}s")
+def test_the_fig5_trials_with_the_arm_alone_open(spec):
+    """Fig. 5 is drawn from these (fixed base, the arm alone): they must open, without the
+    elbow meeting the torso (the self-collision damper works with the arm alone too)."""
+    result = run_trial(spec)
+    assert result.outcome == "opened", result.reason
