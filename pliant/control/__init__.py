@@ -32,8 +32,20 @@ from pliant.control.estimator import (
 )
 from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
-from pliant.control.kinematics import CollisionKinematics, Distances, HandKinematics, Kinematics
-from pliant.control.limits import CollisionAvoidanceLimit, CollisionAvoidanceParams, Constraint
+from pliant.control.kinematics import (
+    CollisionKinematics,
+    Distances,
+    HandKinematics,
+    Kinematics,
+    PointKinematics,
+)
+from pliant.control.limits import (
+    ArmProximity,
+    BaseProximity,
+    CollisionAvoidanceLimit,
+    CollisionAvoidanceParams,
+    Constraint,
+)
 from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.strategies import (
@@ -46,6 +58,8 @@ from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
 
 __all__ = [
     "AdmittanceOutput",
+    "ArmProximity",
+    "BaseProximity",
     "CollisionAvoidanceLimit",
     "CollisionAvoidanceParams",
     "CollisionKinematics",
@@ -69,6 +83,7 @@ __all__ = [
     "OperatorOutput",
     "OperatorParams",
     "PathFitDirectionParams",
+    "PointKinematics",
     "RotationalFollower",
     "RotationalFollowerParams",
     "Status",

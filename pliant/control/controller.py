@@ -27,8 +27,14 @@ from pliant.control import checks
 from pliant.control.checks import ArrayLike
 from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
-from pliant.control.kinematics import CollisionKinematics, Kinematics
-from pliant.control.limits import BaseProximity
+from pliant.control.kinematics import CollisionKinematics, Kinematics, PointKinematics
+from pliant.control.limits import (
+    ArmProximity,
+    BaseProximity,
+    arm_obstacle_distances,
+    base_obstacle_distances,
+    merge_distances,
+)
 from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
 from pliant.control.supervisor import Status, Supervisor, SupervisorParams, SupervisorState
 from pliant.errors import ParameterError
@@ -135,6 +141,7 @@ class WholeBodyController:
         tau_ff: np.ndarray,
         input_age_s: float = 0.0,
         base_proximity: BaseProximity | None = None,
+        arm_proximity: ArmProximity | None = None,
     ) -> ControlOutput:
         """One control tick.
 
@@ -147,6 +154,9 @@ class WholeBodyController:
             input_age_s: age of the oldest input [s] (for the staleness check).
             base_proximity: obstacles near the base, from its range sensor (kept at the
                 distances of ``params.ik.obstacles``); None: none seen.
+            arm_proximity: obstacles near the arm's links (kept at the same distances; the
+                kinematics must then be :class:`~pliant.control.kinematics.PointKinematics`);
+                None: none seen.
 
         Returns:
             Arm torques, base velocities and the tick's diagnostics.
@@ -171,7 +181,18 @@ class WholeBodyController:
         distances = (
             None if self._detection_m is None else self.kinematics.distances(q, self._detection_m)
         )
-        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, base_proximity)
+        obstacles = None
+        if self.ik.obstacles is not None:
+            if nb == 3 and base_proximity is not None and len(base_proximity.distance_m):
+                obstacles = base_obstacle_distances(base_proximity, q_ref)
+            if arm_proximity is not None and len(arm_proximity.distance_m):
+                if not isinstance(self.kinematics, PointKinematics):
+                    raise ParameterError(
+                        "arm_proximity needs kinematics with point_jacobian (PointKinematics)"
+                    )
+                near_arm = arm_obstacle_distances(arm_proximity, self.kinematics, q)
+                obstacles = merge_distances(obstacles, near_arm)
+        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, obstacles)
         tau = pd.step(dt, ik.qdot[nb:], q[nb:], qdot[nb:], tau_ff)
         return ControlOutput(tau, ik.qdot[:nb], ik.qdot, op, state, ik)
 

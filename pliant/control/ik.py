@@ -69,11 +69,9 @@ from pliant.control import checks
 from pliant.control.checks import ArrayLike
 from pliant.control.kinematics import Distances, HandKinematics
 from pliant.control.limits import (
-    BaseProximity,
     CollisionAvoidanceLimit,
     CollisionAvoidanceParams,
     Constraint,
-    base_obstacle_distances,
     merge_constraints,
 )
 from pliant.errors import ParameterError
@@ -132,9 +130,10 @@ class WholeBodyIKParams:
             there [1/s] (module docstring, step 1).
         collision: the self-collision velocity damper (:mod:`pliant.control.limits`), or None
             for none; it needs the robot's distances at each solve.
-        obstacles: the velocity damper that keeps the base from what its range sensor sees
-            (:class:`pliant.control.limits.BaseProximity`), or None for none. Its own distances:
-            a box-shaped base turning near a corner needs a wider margin than a limb.
+        obstacles: the velocity damper that keeps the base and the arm from what their sensors
+            see (:class:`pliant.control.limits.BaseProximity`, :class:`~pliant.control.limits.
+            ArmProximity`, turned into distances by the caller), or None for none. Its own
+            distances: a box-shaped base turning near a corner needs a wider margin than a limb.
     """
 
     q_lower: ArrayLike
@@ -203,8 +202,6 @@ class WholeBodyIKParams:
                 raise ParameterError(
                     f"{name} must be CollisionAvoidanceParams or None, got {value!r}"
                 )
-        if self.obstacles is not None and n_base != 3:
-            raise ParameterError("obstacles needs a mobile base (n_base = 3)")
         canonical = {
             "q_lower": lower,
             "q_upper": upper,
@@ -310,7 +307,7 @@ class WholeBodyIK:
         twist: np.ndarray,
         dt: float,
         distances: Distances | None = None,
-        obstacles: BaseProximity | None = None,
+        obstacles: Distances | None = None,
     ) -> IKSolution:
         """Joint velocities that realise the hand ``twist`` within all limits (Sec. II-B, II-D).
 
@@ -322,8 +319,10 @@ class WholeBodyIK:
             dt: timestep in [s], > 0: the step over which ``q + q̇ dt`` must stay within limits.
             distances: the robot's collision pairs within :attr:`detection_distance_m` (needed
                 when ``params.collision`` is set; ignored otherwise).
-            obstacles: what the base's range sensor sees (used when ``params.obstacles`` is
-                set; None: nothing near).
+            obstacles: the distances of what the sensors see near the base and the arm
+                (:func:`pliant.control.limits.base_obstacle_distances`,
+                :func:`~pliant.control.limits.arm_obstacle_distances`; used when
+                ``params.obstacles`` is set; None: nothing near).
 
         Returns:
             ``q̇`` (n,) with ``q_lower ≤ q + q̇ dt ≤ q_upper`` (when ``q`` is within limits; a
@@ -345,9 +344,8 @@ class WholeBodyIK:
             rows = self.collision.constraint(distances)
             repulsion = self.collision.repulsion(distances)
         if self.obstacles is not None and obstacles is not None and len(obstacles.distance_m):
-            around = base_obstacle_distances(obstacles, q)
-            rows = merge_constraints(rows, self.obstacles.constraint(around))
-            pushed = self.obstacles.repulsion(around)
+            rows = merge_constraints(rows, self.obstacles.constraint(obstacles))
+            pushed = self.obstacles.repulsion(obstacles)
             if pushed is not None:
                 repulsion = pushed if repulsion is None else repulsion + pushed
         # Step 1 on Python floats, cheaper than a dozen numpy calls for n ≈ 10. The comparisons

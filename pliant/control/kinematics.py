@@ -66,3 +66,17 @@ class CollisionKinematics(Kinematics, Protocol):
     def distances(self, q: np.ndarray, max_distance_m: float) -> Distances:
         """The pairs closer than ``max_distance_m`` [m] at ``q`` (n,), with their Jacobians."""
         ...
+
+
+@runtime_checkable
+class PointKinematics(Kinematics, Protocol):
+    """:class:`Kinematics` that also gives the velocity of any point of the robot's links.
+
+    Needed to keep the arm from obstacles a sensor sees near it
+    (:func:`pliant.control.limits.arm_obstacle_distances`).
+    """
+
+    def point_jacobian(self, q: np.ndarray, link: str, p_world: np.ndarray) -> np.ndarray:
+        """The (3, n) Jacobian of the world point ``p_world`` (3,) [m], fixed to ``link``, at
+        ``q`` (n,): its velocity [m/s] is ``J q̇``."""
+        ...

@@ -18,7 +18,10 @@ above all, away from a pair before the row has to act, as Khatib's potential fie
 
 The same damper keeps the base from driving into what is around it (the carcass in front of a
 lid, the cabinet a drawer is pushed into): a base-mounted range sensor's nearest obstacle points
-(:class:`BaseProximity`) become rows on the base joints (:func:`base_obstacle_distances`).
+(:class:`BaseProximity`) become rows on the base joints (:func:`base_obstacle_distances`), and
+the arm from the furniture it reaches past or into (a cupboard's side panel as a door swings
+in): the obstacle points nearest to its links (:class:`ArmProximity`) become rows through the
+links' point Jacobians (:func:`arm_obstacle_distances`).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pliant.control import checks
-from pliant.control.kinematics import Distances
+from pliant.control.kinematics import Distances, PointKinematics
 from pliant.errors import ParameterError
 
 
@@ -45,6 +48,46 @@ class BaseProximity(NamedTuple):
     distance_m: np.ndarray  # (m,) from the obstacle to the robot's nearest point [m]
     point_base_m: np.ndarray  # (m, 2) that point of the robot, base frame (x forward) [m]
     direction_world: np.ndarray  # (m, 2) unit, from the obstacle towards that point, world
+
+
+class ArmProximity(NamedTuple):
+    """The obstacle points nearest to the arm's links, as a sensor near the arm sees them.
+
+    A depth camera or a proximity skin gives the obstacles near the arm; each entry is one
+    obstacle with the link's point nearest to it, so that the IK can keep the arm away as it
+    keeps the base away: :func:`arm_obstacle_distances`.
+    """
+
+    distance_m: np.ndarray  # (m,) from the obstacle to the link's nearest point [m]
+    link: tuple[str, ...]  # (m,) the link that point is fixed to
+    p_world_m: np.ndarray  # (m, 3) that point, world [m]
+    direction_world: np.ndarray  # (m, 3) unit, from the obstacle towards that point, world
+
+
+def arm_obstacle_distances(
+    proximity: ArmProximity, kinematics: PointKinematics, q: np.ndarray
+) -> Distances:
+    """Obstacle distances as :class:`Distances` rows: the point ``p`` of a link moves at
+    ``J_p(q) q̇``, so its distance from a static obstacle in the direction ``n`` changes at
+    ``ḋ = nᵀ J_p q̇``."""
+    m = proximity.distance_m.shape[0]
+    J = np.zeros((m, q.shape[0]))
+    for i, (link, point, normal) in enumerate(
+        zip(proximity.link, proximity.p_world_m, proximity.direction_world, strict=True)
+    ):
+        J[i] = normal @ kinematics.point_jacobian(q, link, point)
+    return Distances(proximity.distance_m, J, tuple((link, "obstacle") for link in proximity.link))
+
+
+def merge_distances(first: Distances | None, second: Distances | None) -> Distances | None:
+    """The rows of both (None for none)."""
+    if first is None or second is None:
+        return first if second is None else second
+    return Distances(
+        np.concatenate([first.distance_m, second.distance_m]),
+        np.vstack([first.J, second.J]),
+        first.pairs + second.pairs,
+    )
 
 
 def base_obstacle_distances(proximity: BaseProximity, q: np.ndarray) -> Distances:

@@ -303,7 +303,13 @@ def run_trial(
         q = m.q[first:]
         tau_ff = robot.gravity_torque(m.q)[N_BASE:]
         out = controller.step(
-            dt, q, m.qdot[first:], m.wrench_sensor, tau_ff, base_proximity=m.base_proximity
+            dt,
+            q,
+            m.qdot[first:],
+            m.wrench_sensor,
+            tau_ff,
+            base_proximity=m.base_proximity,
+            arm_proximity=m.arm_proximity,
         )
         world.step(out.tau_arm, base_command if spec.fixed_base else out.qdot_base)
         recorder.tick(tick, out)

@@ -42,15 +42,18 @@ class RobotContacts:
         colliding = [
             g for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]
         ]
+        self._colliding = tuple(colliding)
         arm_geoms = [g for g in colliding if model.geom_bodyid[g] in arm]
         body_geoms = [g for g in colliding if model.geom_bodyid[g] in body]
         # (arm geom, base or torso geom) pairs
         self._self_pairs = tuple((a, b) for a in arm_geoms for b in body_geoms)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points
 
-    def contacts(self, data: mujoco.MjData, itself: bool = False) -> tuple[tuple[str, str], ...]:
+    def contacts(
+        self, data: mujoco.MjData, itself: bool = False, ignored: frozenset[int] = frozenset()
+    ) -> tuple[tuple[str, str], ...]:
         """Geom pairs in contact (``data.contact``) where the robot touches itself or anything
-        (``itself``: only where it touches itself)."""
+        (``itself``: only where it touches itself), except the bodies ``ignored`` (ids)."""
         model, robot = self._model, self.robot_bodies
         if not data.ncon:  # the usual case, checked every tick
             return ()
@@ -58,9 +61,25 @@ class RobotContacts:
         for i in range(data.ncon):
             contact = data.contact[i]
             b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
+            if b1 in ignored or b2 in ignored:
+                continue
             if (b1 in robot and b2 in robot) if itself else (b1 in robot or b2 in robot):
                 pairs.append((model.geom(contact.geom1).name, model.geom(contact.geom2).name))
         return tuple(pairs)
+
+    def clearance_m(self, data: mujoco.MjData, bodies: frozenset[int], cap_m: float) -> float:
+        """The smallest distance between the robot and the geoms of ``bodies`` (ids) in
+        ``data`` [m], at most ``cap_m`` (≤ 0 in contact)."""
+        model, fromto = self._model, self._fromto
+        robot = [g for g in self._colliding if model.geom_bodyid[g] in self.robot_bodies]
+        other = [g for g in self._colliding if model.geom_bodyid[g] in bodies]
+        clearance = cap_m
+        for a in robot:
+            for b in other:
+                clearance = min(
+                    clearance, mujoco.mj_geomDistance(model, data, a, b, clearance, fromto)
+                )
+        return clearance
 
     def self_clearance_m(self, data: mujoco.MjData) -> float:
         """The smallest distance between the arm (upper arm to gripper) and the robot's base,

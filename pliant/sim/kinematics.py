@@ -185,6 +185,17 @@ class MujocoKinematics:
             tuple(found_pairs),
         )
 
+    def point_jacobian(self, q: np.ndarray, link: str, p_world: np.ndarray) -> np.ndarray:
+        """The (3, n) Jacobian of the world point ``p_world`` (3,) [m] fixed to the body
+        ``link``, at ``q`` (n,) (``mj_jac``); shares the kinematics of :meth:`evaluate`."""
+        self.evaluate(q)
+        try:
+            body = self._model.body(link).id
+        except KeyError:
+            raise ParameterError(f"link must be a body of the robot model, got {link!r}") from None
+        mujoco.mj_jac(self._model, self._data, self._jac_a, None, np.asarray(p_world, float), body)
+        return self._jac_a.copy() if self._all_dofs else self._jac_a[:, self._dof_index]
+
     def gravity_torque(self, q: np.ndarray) -> np.ndarray:
         """Generalised gravity force on each joint of ``q`` at rest at ``q`` (n,) [N·m or N].
 

@@ -46,8 +46,19 @@ JOINT_LIMIT_RESIDUAL_M = 0.05
 joint; farther, the handle is out of reach [m]."""
 
 COMFORTABLE_MARGIN = 0.05
-"""A grasp whose smallest joint margin (a share of the joint's range, at the start and at the
-goal) reaches this is comfortable: ``auto`` takes the first approach that has one."""
+"""A grasp whose smallest joint margin (a share of the joint's range, at the start and along
+the path to the goal) reaches this is comfortable: ``auto`` takes the first approach that has
+one."""
+
+FURNITURE_CLEARANCE_M = 0.01
+"""At the start the robot keeps this far from the static furniture (carcass, plinth) [m]: a
+palm a millimetre from a side panel touches it as soon as the hand moves."""
+
+PATH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
+"""Where along the way to the goal the stance poses the grasp again (shares of the goal)."""
+
+PATH_ITERATIONS = 150
+"""Iterations of the pose IK from one waypoint to the next (the step is short)."""
 
 CONSTRAINTS = ("reach", "joint limit", "contact", "clearance", "approach")
 """What can make a start impossible (:attr:`PlacementError.constraint`)."""
@@ -138,7 +149,7 @@ class _Candidate(NamedTuple):
     R_world_grasp: np.ndarray  # (3, 3)
     score: float  # the start's smallest margin: joint range fraction or clearance / cap
     failure: PlacementError | None  # why it is not a valid start (None: it is)
-    end_posed: bool = True  # the grasp could be posed at the goal, touching nothing
+    follows: bool = True  # the grasp could be posed along the path to the goal, touching nothing
 
 
 def stance(
@@ -162,10 +173,10 @@ def stance(
     (contact) and the arm keeps :data:`START_CLEARANCE_M` from the robot's body (clearance).
     Of the valid starts, the one with the largest smallest margin wins: a rule that is
     continuous in the geometry, so a slightly tilted axis gets the same grasp as an exact one.
-    With ``goal``, the margin also counts the end of the motion: the same grasp posed, by a
-    whole-body IK, on the handle where the goal puts it, touching nothing there (the set-up
-    chooses the grasp a person would, knowing which way the handle will turn; the controller
-    never learns it).
+    With ``goal``, the margin also counts the motion: the same grasp posed on the handle at
+    :data:`PATH_FRACTIONS` of the goal in turn, touching nothing there (the set-up chooses the
+    grasp a person would, knowing which way the handle will turn; the controller never learns
+    it); starts that cannot follow come last.
 
     Args:
         model: the compiled world (robot and mechanism), in its initial (closed) state.
@@ -182,38 +193,49 @@ def stance(
     """
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
+    moving = frozenset({int(model.site_bodyid[handle_site])})
+    robot = RobotContacts(model).robot_bodies
+    static = frozenset(
+        int(b)
+        for g, b in enumerate(model.geom_bodyid)
+        if b != 0 and b not in robot and b not in moving and model.geom_contype[g]
+    )
     p_handle = data.site_xpos[handle_site].copy()
     R_handle = data.site_xmat[handle_site].reshape(3, 3).copy()
-    end = None
+    path = []
     if goal is not None:
-        data.qpos[goal[0]] = goal[1]
-        mujoco.mj_kinematics(model, data)
-        end = _End(
-            data.site_xpos[handle_site].copy(),
-            data.site_xmat[handle_site].reshape(3, 3).copy(),
-            data.qpos.copy(),
-        )
+        for fraction in PATH_FRACTIONS:
+            data.qpos[goal[0]] = fraction * goal[1]
+            mujoco.mj_kinematics(model, data)
+            path.append(
+                _Waypoint(
+                    data.site_xpos[handle_site].copy(),
+                    data.site_xmat[handle_site].reshape(3, 3).copy(),
+                    data.qpos.copy(),
+                )
+            )
     names = APPROACHES if approach == "auto" else (approach,)
     tried, valid = [], []
     for name in names:
         for a in approach_directions(R_handle, name):
             for sign in (1.0, -1.0):
                 R_grasp = grasp_frame(a, sign * R_handle[:, 2])
-                candidate = _candidate(model, p_handle, R_grasp, placement, side)._replace(
+                candidate = _candidate(model, p_handle, R_grasp, placement, side, static)._replace(
                     approach=name
                 )
                 tried.append(candidate)
                 if candidate.failure is None:
-                    valid.append(_at_the_end(model, candidate, R_handle, end))
+                    valid.append(_along_the_path(model, candidate, R_handle, path, side, moving))
     if valid:
         # The first approach (in the order of APPROACHES) whose best grasp keeps a comfortable
         # margin, else the best of all: a person grasps from the front when it works.
-        # Starts whose grasp cannot be posed at the goal come last, by their start's margin.
-        good = [c for c in valid if c.end_posed and c.score >= COMFORTABLE_MARGIN]
+        # Starts whose grasp cannot follow the handle to the goal come last, by their start's
+        # margin.
+        good = [c for c in valid if c.follows and c.score >= COMFORTABLE_MARGIN]
         if good:
             first = min(names.index(c.approach) for c in good)
             good = [c for c in good if names.index(c.approach) == first]
-        best = max(good or valid, key=lambda c: (c.end_posed, c.score))
+        best = max(good or valid, key=lambda c: (c.follows, c.score))
         return Stance(best.q, best.approach, R_handle.T @ best.R_world_grasp)
     if not tried:
         raise PlacementError(
@@ -222,57 +244,65 @@ def stance(
     raise max(tried, key=lambda c: c.score).failure
 
 
-class _End(NamedTuple):
-    """The handle where the goal puts it, and the world's qpos there (the robot's entries as
-    in the initial state)."""
+class _Waypoint(NamedTuple):
+    """The handle where a fraction of the goal puts it, and the world's qpos there (the robot's
+    entries as in the initial state)."""
 
     p_world_handle: np.ndarray  # (3,) [m]
     R_world_handle: np.ndarray  # (3, 3)
     qpos: np.ndarray  # (nq,)
 
 
-def _at_the_end(
+def _along_the_path(
     model: mujoco.MjModel,
     candidate: _Candidate,
     R_handle: np.ndarray,
-    end: _End | None,
+    path: list[_Waypoint],
+    side: np.ndarray,
+    moving: frozenset[int],
 ) -> _Candidate:
-    """``candidate`` scored also at the end of the motion (:func:`stance`): its score is the
-    smallest of its start's score and the end pose's joint margin and clearance; it is marked
-    not ``end_posed`` if the end is out of reach or the robot touches something there (e.g. a
-    wrist under a pushed drawer's handle, which meets the carcass's bottom panel as the drawer
-    goes in).
-
-    The end is posed by the whole body; where that drives the base into the furniture (which
-    the base's obstacle damper would not let it do), by the manipulator alone from the start's
-    base pose."""
-    if end is None:
+    """``candidate`` scored also along the motion (:func:`stance`): the same grasp is posed on
+    the handle at each waypoint in turn, from the pose at the one before, as the controller's
+    differential IK follows it — by the manipulator alone, or else with the base moving
+    towards or away from the device along ``side``. Its score becomes the smallest of its
+    start's score and the waypoints' joint margins and clearances; it does not ``follow`` if
+    a waypoint is out of reach or the robot touches something static there: a wrist under a
+    pushed drawer's handle meets the carcass's bottom panel as the drawer goes in, an arm
+    reaching round a cupboard's side meets its panel as the door swings in. The moving part is
+    left out (the base's obstacle damper backs away from a leaf swinging towards it)."""
+    if not path:
         return candidate
-    p_end, R_end = end.p_world_handle, end.R_world_handle
-    R_grasp = R_end @ (R_handle.T @ candidate.R_world_grasp)  # the same grasp, turned
     robot = RobotIndices.from_model(model)
     lower, upper = robot.q_lower[N_BASE:], robot.q_upper[N_BASE:]
     limits = (lower + PLACEMENT_MARGIN_RAD, upper - PLACEMENT_MARGIN_RAD)
     kinematics = MujocoKinematics(model, GRASP_SITE, JOINTS)
     contacts = RobotContacts(model)
     data = mujoco.MjData(model)
-    data.qpos[:] = end.qpos
-    for base_free in (True, False):
-        free = np.r_[[base_free] * N_BASE, [True] * N_ARM]
-        q, residual = pose_hand(
-            kinematics, candidate.q, (p_end, R_grasp), free, limits, pull_to=candidate.q[N_BASE:]
-        )
-        if residual[0] > 1e-3 or residual[1] > 1e-2:
-            continue
-        data.qpos[robot.qpos_adr] = q
-        mujoco.mj_forward(model, data)
-        if contacts.contacts(data):
-            continue
+    arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
+    with_base = np.r_[True, True, False, [True] * N_ARM]
+    R_handle_grasp = R_handle.T @ candidate.R_world_grasp
+    q, score = candidate.q, candidate.score
+    for waypoint in path:
+        target = (waypoint.p_world_handle, waypoint.R_world_handle @ R_handle_grasp)
+        data.qpos[:] = waypoint.qpos
+        for free, line in ((arm_only, None), (with_base, side[:2])):
+            posed, residual = pose_hand(
+                kinematics, q, target, free, limits, q[N_BASE:], PATH_ITERATIONS, line
+            )
+            if residual[0] > 1e-3 or residual[1] > 1e-2:
+                continue
+            data.qpos[robot.qpos_adr] = posed
+            mujoco.mj_forward(model, data)
+            if not contacts.contacts(data, ignored=moving):
+                break
+        else:
+            return candidate._replace(follows=False)
+        q = posed
         arm = q[N_BASE:]
         margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
         clearance = contacts.self_clearance_m(data) / SELF_CLEARANCE_CAP_M
-        return candidate._replace(score=min(candidate.score, margin, clearance))
-    return candidate._replace(end_posed=False)
+        score = min(score, margin, clearance)
+    return candidate._replace(score=score)
 
 
 def _unreached(
@@ -297,6 +327,7 @@ def _candidate(
     R_grasp: np.ndarray,
     placement: Placement,
     side: np.ndarray,
+    static: frozenset[int],
 ) -> _Candidate:
     """The start that holds the handle with the grasp frame ``R_grasp``, and its checks."""
     heading = R_grasp[:2, 0]
@@ -349,6 +380,14 @@ def _candidate(
     if touching:
         failure = PlacementError(
             "contact", "the robot starts touching " + ", ".join(f"{a}/{b}" for a, b in touching[:3])
+        )
+    elif (furniture := contacts.clearance_m(data, static, FURNITURE_CLEARANCE_M)) < (
+        FURNITURE_CLEARANCE_M
+    ):
+        failure = PlacementError(
+            "contact",
+            f"the robot starts {furniture * 1e3:.0f} mm from the furniture "
+            f"(at least {FURNITURE_CLEARANCE_M * 1e3:.0f} mm)",
         )
     elif clearance < START_CLEARANCE_M:
         failure = PlacementError(

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from pliant.control import checks
-from pliant.control.limits import BaseProximity
+from pliant.control.limits import ArmProximity, BaseProximity
 from pliant.errors import ParameterError
 from pliant.sim.contacts import RobotContacts
 from pliant.sim.grasp import GraspParams, GraspSpring
@@ -72,13 +72,23 @@ LIFT_RESOLUTION_M = 1e-5
 
 PROXIMITY_RANGE_M = 0.25
 """Range of the base's proximity sensing (a laser scanner at the chassis, sonars on the torso):
-furniture closer than this to a range probe on the chassis or torso outline is reported [m]."""
+furniture closer than this to the chassis or torso outline is reported [m]."""
+
+ARM_PROXIMITY_LINKS = ("upper_arm", "elbow", "forearm", "wrist")
+"""The arm's collision geoms the arm's proximity sensing watches (a depth camera or a proximity
+skin): the hand, at the handle by design, is left out."""
+
+ARM_PROXIMITY_RANGE_M = 0.15
+"""Furniture (the static carcass and plinth; not the moving part the hand holds) closer than
+this to one of :data:`ARM_PROXIMITY_LINKS` is reported [m]."""
 
 PROXIMITY_PERIOD_S = 0.02
 """Scan period of the proximity sensing [s] (50 Hz, a laser scanner's rate)."""
 
-PROBE_PREFIX = "probe_"
-"""Name prefix of the range-probe geoms of ``robot.xml`` (points of the chassis and torso)."""
+PROXIMITY_OUTLINE = ("chassis", "torso")
+"""The robot's collision geoms whose outline the proximity sensing measures from: a scanner's
+obstacle points, with the robot's footprint, give the nearest point of the outline to each
+obstacle (a few points on the outline would miss a cabinet's corner between them)."""
 
 BASE_LINEAR_RESOLUTION_M = 1e-5
 """Resolution of the base odometry in x and y [m] (wheel encoders through the kinematics)."""
@@ -108,6 +118,7 @@ class Measurement(NamedTuple):
     qdot: np.ndarray  # (11,) finite-difference joint velocities [m/s, rad/s]
     wrench_sensor: np.ndarray  # (6,) raw F/T reading, sensor frame, docs/conventions.md sign
     base_proximity: BaseProximity  # obstacles within PROXIMITY_RANGE_M of the base and torso
+    arm_proximity: ArmProximity  # furniture within ARM_PROXIMITY_RANGE_M of the arm's links
 
 
 class GroundTruth(NamedTuple):
@@ -214,8 +225,10 @@ class World:
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._contacts = RobotContacts(self.model)
-        self._proximity_pairs = self._probe_furniture_pairs()
-        self._proximity: BaseProximity | None = None  # the last reading, held between scans
+        self._proximity_pairs = self._outline_furniture_pairs()
+        self._arm_pairs = self._arm_furniture_pairs()
+        # the last readings, held between scans
+        self._proximity: tuple[BaseProximity, ArmProximity] | None = None
         self._fromto = np.empty(6)
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._views = _Views(self.data, self)
@@ -243,20 +256,35 @@ class World:
 
     # ---------------------------------------------------------------------------- set-up
 
-    def _probe_furniture_pairs(self) -> tuple[tuple[int, tuple[int, ...]], ...]:
-        """(range probe geom, the furniture geoms it watches) for the proximity sensing."""
+    def _arm_furniture_pairs(self) -> tuple[tuple[int, str, tuple[int, ...]], ...]:
+        """(arm geom, its body's name, the static furniture geoms it watches)."""
+        model = self.model
+        static = model.body(self.names.static_body).id
+        furniture = tuple(
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] == static and model.geom_contype[g]
+        )
+        out = []
+        for name in ARM_PROXIMITY_LINKS:
+            geom = model.geom(name).id
+            out.append((geom, model.body(model.geom_bodyid[geom]).name, furniture))
+        return tuple(out)
+
+    def _outline_furniture_pairs(self) -> tuple[tuple[int, tuple[int, ...]], ...]:
+        """(outline geom, the furniture geoms it watches) for the proximity sensing."""
         model = self.model
         furniture = {
             model.body(self.names.static_body).id,
             model.body(self.names.moving_body).id,
         }
-        probes = [g for g in range(model.ngeom) if model.geom(g).name.startswith(PROBE_PREFIX)]
+        outline = [model.geom(name).id for name in PROXIMITY_OUTLINE]
         device = tuple(
             g
             for g in range(model.ngeom)
             if model.geom_bodyid[g] in furniture and model.geom_contype[g]
         )
-        return tuple((probe, device) for probe in probes)
+        return tuple((geom, device) for geom in outline)
 
     def reset(self) -> None:
         """Back to the start: mechanism closed, arm on the handle, grasp held, at rest, no
@@ -395,42 +423,77 @@ class World:
         # the sensor (docs/conventions.md): the opposite sign.
         raw = np.negative(self.data.sensordata[views.ft], out=views.raw)
         wrench = self._ft.read(raw)
-        return Measurement(reading.q, reading.qdot, wrench, self._base_proximity())
+        base, arm = self._scan()
+        return Measurement(reading.q, reading.qdot, wrench, base, arm)
+
+    def _scan(self) -> tuple[BaseProximity, ArmProximity]:
+        """The proximity readings, scanned every :data:`PROXIMITY_PERIOD_S` (held in
+        between)."""
+        if self._proximity is None or self.data.time >= self._next_scan_s - 1e-9:
+            self._next_scan_s = self.data.time + PROXIMITY_PERIOD_S
+            self._proximity = (self._base_proximity(), self._arm_proximity())
+        return self._proximity
+
+    def _arm_proximity(self) -> ArmProximity:
+        """Furniture near the arm: for each of :data:`ARM_PROXIMITY_LINKS` and each static
+        furniture geom within :data:`ARM_PROXIMITY_RANGE_M` of it, their nearest points."""
+        model, data, fromto = self.model, self.data, self._fromto
+        distances, links, points, directions = [], [], [], []
+        for geom, link, furniture in self._arm_pairs:
+            for furniture_geom in furniture:
+                distance = mujoco.mj_geomDistance(
+                    model, data, geom, furniture_geom, ARM_PROXIMITY_RANGE_M, fromto
+                )
+                if distance >= ARM_PROXIMITY_RANGE_M:
+                    continue
+                segment = fromto[:3] - fromto[3:]  # from the furniture to the arm
+                length = float(np.sqrt(segment.dot(segment)))
+                if length < 1e-12:
+                    continue
+                distances.append(distance)
+                links.append(link)
+                points.append(fromto[:3].copy())
+                directions.append(segment * (math.copysign(1.0, distance) / length))
+        return ArmProximity(
+            np.array(distances, dtype=float),
+            tuple(links),
+            np.array(points, dtype=float).reshape(-1, 3),
+            np.array(directions, dtype=float).reshape(-1, 3),
+        )
 
     def _base_proximity(self) -> BaseProximity:
-        """Furniture near the chassis and torso outline, scanned every
-        :data:`PROXIMITY_PERIOD_S` (the reading is held in between): for each range probe, the
-        nearest furniture point within :data:`PROXIMITY_RANGE_M`."""
-        if self._proximity is not None and self.data.time < self._next_scan_s - 1e-9:
-            return self._proximity
-        self._next_scan_s = self.data.time + PROXIMITY_PERIOD_S
+        """Furniture near the chassis and torso outline: for each outline geom
+        (:data:`PROXIMITY_OUTLINE`) and each furniture geom within :data:`PROXIMITY_RANGE_M`
+        of it, their nearest points."""
         model, data, fromto = self.model, self.data, self._fromto
         x, y, yaw = self._views.qpos_robot[:N_BASE].tolist()
         c, s = math.cos(yaw), math.sin(yaw)
         found = []
-        for probe, device in self._proximity_pairs:
-            nearest, points = PROXIMITY_RANGE_M, None
+        for outline, device in self._proximity_pairs:
             for furniture_geom in device:
-                distance = mujoco.mj_geomDistance(
-                    model, data, probe, furniture_geom, nearest, fromto
+                nearest = mujoco.mj_geomDistance(
+                    model, data, outline, furniture_geom, PROXIMITY_RANGE_M, fromto
                 )
-                if distance < nearest:
-                    nearest, points = distance, fromto.tolist()
-            if points is None:
-                continue
-            rx, ry, _, ox, oy, _ = points
-            sign = 1.0 if nearest >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
-            dx, dy = sign * (rx - ox), sign * (ry - oy)
-            horizontal = math.hypot(dx, dy)
-            if horizontal < 1e-9:
-                continue  # an obstacle right above or below: not in the scan's plane
-            px, py = rx - x, ry - y
-            found.append(
-                (nearest, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
-            )
-        rows = np.array(found, dtype=float).reshape(-1, 5)
-        self._proximity = BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
-        return self._proximity
+                if nearest < PROXIMITY_RANGE_M:
+                    found.append(self._reading(nearest, fromto.tolist(), x, y, c, s))
+        rows = np.array([r for r in found if r is not None], dtype=float).reshape(-1, 5)
+        return BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
+
+    @staticmethod
+    def _reading(
+        distance: float, fromto: list[float], x: float, y: float, c: float, s: float
+    ) -> tuple[float, float, float, float, float] | None:
+        """One proximity reading from MuJoCo's nearest points (robot's first, then the
+        furniture's): (distance, robot point in the base frame (x, y), unit horizontal direction
+        from the obstacle to the robot (x, y)); None for an obstacle right above or below."""
+        rx, ry, _, ox, oy, _ = fromto
+        sign = 1.0 if distance >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
+        dx, dy = sign * (rx - ox), sign * (ry - oy)
+        horizontal = math.hypot(dx, dy)
+        if horizontal < 1e-9:
+            return None  # not in the scan's plane
+        px, py = rx - x, ry - y
+        return (distance, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
 
     def truth(self) -> GroundTruth:
         """Ground truth for evaluation only; never feed it to the controller."""

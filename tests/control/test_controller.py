@@ -19,7 +19,8 @@ from pliant.control.controller import ControllerParams, ControlOutput, WholeBody
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.ik import WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
-from pliant.control.limits import BaseProximity, CollisionAvoidanceParams
+from pliant.control.kinematics import PointKinematics
+from pliant.control.limits import ArmProximity, BaseProximity, CollisionAvoidanceParams
 from pliant.control.operator import MechanismOperator, OperatorParams
 from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import Status, SupervisorParams
@@ -655,3 +656,18 @@ def test_base_proximity_is_ignored_without_the_obstacle_damper():
     assert closing(free) > bound + 1e-3, "the test needs a base that would close faster"
     assert closing(held) == pytest.approx(bound, abs=1e-9)
     assert held.ik.active_rows == 1
+
+
+def test_arm_proximity_needs_kinematics_with_point_jacobians():
+    """An arm reading with the obstacle damper on, on kinematics that cannot give a link
+    point's velocity, is refused by name (not silently ignored)."""
+    assert not isinstance(ROBOT, PointKinematics)
+    params = make_params()
+    damped = dataclasses.replace(params, ik=dataclasses.replace(params.ik, obstacles=OBSTACLES))
+    near = ArmProximity(
+        np.array([0.05]), ("link4",), np.array([[0.5, 0.0, 1.0]]), np.array([[0.0, 0.0, 1.0]])
+    )
+    with pytest.raises(ParameterError, match="arm_proximity needs kinematics"):
+        still_step(started(damped), arm_proximity=near)
+    nothing_near = ArmProximity(np.zeros(0), (), np.zeros((0, 3)), np.zeros((0, 3)))
+    still_step(started(damped), arm_proximity=nothing_near)  # an empty reading is fine

@@ -8,12 +8,15 @@ import pytest
 
 from pliant.control.kinematics import Distances
 from pliant.control.limits import (
+    ArmProximity,
     BaseProximity,
     CollisionAvoidanceLimit,
     CollisionAvoidanceParams,
     Constraint,
+    arm_obstacle_distances,
     base_obstacle_distances,
     merge_constraints,
+    merge_distances,
 )
 from pliant.errors import ParameterError
 
@@ -283,3 +286,48 @@ def test_merge_constraints_stacks_the_rows_and_passes_none_through():
     np.testing.assert_array_equal(merged.h, [0.1, 0.2, -0.05])
     assert merge_constraints(a, None) is a and merge_constraints(None, b) is b
     assert merge_constraints(None, None) is None
+
+
+# --- the arm's obstacles ---------------------------------------------------------------------
+
+
+class _LinkPoints:
+    """A PointKinematics stub: every point of link "a" moves with columns 0-2 of q̇ (a free
+    translation), of link "b" with column 3 along x only."""
+
+    n_joints = 4
+
+    def evaluate(self, q):  # pragma: no cover - not used by arm_obstacle_distances
+        raise AssertionError
+
+    def point_jacobian(self, q, link, p_world):
+        J = np.zeros((3, 4))
+        if link == "a":
+            J[:, :3] = np.eye(3)
+        else:
+            J[0, 3] = 1.0
+        return J
+
+
+def test_arm_obstacle_rows_are_the_direction_times_the_point_jacobian():
+    proximity = ArmProximity(
+        np.array([0.08, 0.03]),
+        ("a", "b"),
+        np.array([[0.5, 0.0, 1.0], [0.6, 0.2, 0.9]]),
+        np.array([[0.0, 0.6, 0.8], [-1.0, 0.0, 0.0]]),
+    )
+    rows = arm_obstacle_distances(proximity, _LinkPoints(), np.zeros(4))
+    np.testing.assert_array_equal(rows.distance_m, proximity.distance_m)
+    np.testing.assert_allclose(rows.J, [[0.0, 0.6, 0.8, 0.0], [0.0, 0.0, 0.0, -1.0]])
+    assert rows.pairs == (("a", "obstacle"), ("b", "obstacle"))
+
+
+def test_merge_distances_stacks_the_rows_and_passes_none_through():
+    one = distances([0.02], [[1.0, 0.0, 0.0, 0.0]])
+    two = distances([0.03, 0.04], [[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    merged = merge_distances(one, two)
+    np.testing.assert_array_equal(merged.distance_m, [0.02, 0.03, 0.04])
+    np.testing.assert_array_equal(merged.J, np.vstack([one.J, two.J]))
+    assert merged.pairs == one.pairs + two.pairs
+    assert merge_distances(None, two) is two and merge_distances(one, None) is one
+    assert merge_distances(None, None) is None

@@ -185,3 +185,43 @@ def test_self_clearance_counts_the_lift_column(model):
     expected, which = _brute_force_clearance(model, data)
     assert which == "column" and 0.0 < expected < 0.01  # the premise
     assert RobotContacts(model).self_clearance_m(data) == pytest.approx(expected, abs=1e-12)
+
+
+def _arm_in_a_cupboard():
+    """The stretched arm in a cupboard (a world geom), and a box standing clear of the robot."""
+    spec = load_robot_spec()
+    cupboard = spec.worldbody.add_body(name="cupboard_body")
+    cupboard.add_geom(
+        name="cupboard",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.1, 0.3, 0.3],
+        pos=[0.95, -0.12, 1.05],
+    )
+    box = spec.worldbody.add_body(name="box_body", pos=[2.0, 0.0, 0.5])
+    box.add_geom(name="box", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 0.1, 0.1])
+    model = spec.compile()
+    return model, RobotContacts(model), _at(model, STRETCHED)
+
+
+def test_contacts_with_ignored_bodies_are_left_out():
+    model, contacts, data = _arm_in_a_cupboard()
+    cupboard = frozenset({model.body("cupboard_body").id})
+    assert any("cupboard" in pair for pair in contacts.contacts(data))
+    assert all("cupboard" not in pair for pair in contacts.contacts(data, ignored=cupboard))
+
+
+def test_clearance_to_bodies_is_their_nearest_robot_distance_capped():
+    model, contacts, data = _arm_in_a_cupboard()
+    cupboard = frozenset({model.body("cupboard_body").id})
+    box = frozenset({model.body("box_body").id})
+    assert contacts.clearance_m(data, cupboard, 0.05) < 0.0  # the fingers inside it
+    robot = [
+        g
+        for g in range(model.ngeom)
+        if model.geom_bodyid[g] in contacts.robot_bodies and model.geom_contype[g]
+    ]
+    nearest = min(
+        mujoco.mj_geomDistance(model, data, g, model.geom("box").id, 5.0, None) for g in robot
+    )
+    assert contacts.clearance_m(data, box, 5.0) == pytest.approx(nearest, abs=1e-12)
+    assert contacts.clearance_m(data, box, 0.05) == 0.05  # beyond the cap

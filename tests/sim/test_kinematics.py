@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from pliant.control.kinematics import CollisionKinematics, Kinematics
+from pliant.control.kinematics import CollisionKinematics, Kinematics, PointKinematics
 from pliant.errors import ParameterError
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.robot import (
@@ -400,3 +400,38 @@ def test_the_damper_keeps_the_elbow_off_the_torso(controller_ik, repulsion_gain_
     closest = _push_hand_to_torso(params)
     assert closest >= params.collision.min_distance_m - 0.002
     assert closest < params.collision.detection_distance_m  # the damper had to act
+
+
+# --- point Jacobians (the arm's obstacle damper) -------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("link", ["link3", "link5", "base"])
+def test_point_jacobian_matches_finite_differences(model: mujoco.MjModel, seed: int, link) -> None:
+    """A point fixed to ``link``, 5 cm off its origin: J q̇ dt is how far it moves."""
+    kinematics = MujocoKinematics(model)
+    assert isinstance(kinematics, PointKinematics)
+    rng = np.random.default_rng(seed)
+    q = _random_q(model, rng)
+    data = mujoco.MjData(model)
+    body = model.body(link).id
+    offset = rng.normal(size=3) * 0.05  # in the link frame
+
+    def point(qq: np.ndarray) -> np.ndarray:
+        data.qpos[:] = qq
+        mujoco.mj_kinematics(model, data)
+        return data.xpos[body] + data.xmat[body].reshape(3, 3) @ offset
+
+    J = kinematics.point_jacobian(q, link, point(q))
+    assert J.shape == (3, len(JOINTS))
+    h = 1e-6
+    for j in range(len(JOINTS)):
+        step = np.zeros(len(JOINTS))
+        step[j] = h
+        rate = (point(q + step) - point(q - step)) / (2 * h)
+        np.testing.assert_allclose(rate, J[:, j], atol=1e-6)
+
+
+def test_point_jacobian_of_an_unknown_link_names_it(model: mujoco.MjModel) -> None:
+    with pytest.raises(ParameterError, match="link must be a body"):
+        MujocoKinematics(model).point_jacobian(np.zeros(len(JOINTS)), "no_such_link", np.zeros(3))

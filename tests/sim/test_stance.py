@@ -203,7 +203,7 @@ def test_stance_offsets_the_base_in_the_nominal_base_frame(preset):
     data = _pose(model, placed.q)
     p_handle = data.site_xpos[handle].copy()
     R_grasp = data.site_xmat[handle].reshape(3, 3) @ placed.R_handle_grasp
-    nominal = _candidate(model, p_handle, R_grasp, Placement(), side)
+    nominal = _candidate(model, p_handle, R_grasp, Placement(), side, frozenset())
     assert nominal.failure is None
     heading = R_grasp[:2, 0] / np.linalg.norm(R_grasp[:2, 0])
     left = np.array([-heading[1], heading[0]])

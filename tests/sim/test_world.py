@@ -9,13 +9,20 @@ import mujoco
 import numpy as np
 import pytest
 
-from pliant.control.limits import BaseProximity, base_obstacle_distances
+from pliant.control.limits import (
+    ArmProximity,
+    BaseProximity,
+    arm_obstacle_distances,
+    base_obstacle_distances,
+)
 from pliant.sim.contacts import SELF_CLEARANCE_CAP_M
+from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import PRESETS, Latch, Revolute, cupboard_door, drawer
+from pliant.sim.robot import GRASP_SITE, JOINTS, robot_model
 from pliant.sim.sensors import ForceTorqueNoise
 from pliant.sim.stance import Placement, PlacementError
 from pliant.sim.world import (
-    PROBE_PREFIX,
+    ARM_PROXIMITY_RANGE_M,
     PROXIMITY_PERIOD_S,
     PROXIMITY_RANGE_M,
     World,
@@ -197,14 +204,6 @@ def _scan(world, x, y, yaw):
     return q, world.measure().base_proximity
 
 
-def _probe_radius(world):
-    probes = [
-        g for g in range(world.model.ngeom) if world.model.geom(g).name.startswith(PROBE_PREFIX)
-    ]
-    assert probes
-    return float(world.model.geom_size[probes[0]][0])
-
-
 def _world_x(q, point_base):
     c, s = math.cos(q[2]), math.sin(q[2])
     return q[0] + c * point_base[:, 0] - s * point_base[:, 1]
@@ -220,24 +219,21 @@ def drawer_world():
 )
 def test_base_proximity_reports_the_plinth_ahead_of_the_chassis(drawer_world, y, yaw, corner_y):
     """The chassis' front 12 cm (straight) or less (turned: its front corner leads) before the
-    plinth under the drawer: the nearest reading is at that distance (less the probe's radius),
-    seen from the chassis' leading point, from the obstacle towards the robot along −x."""
+    plinth under the drawer: the nearest reading is at that distance, seen from the chassis'
+    leading point, from the obstacle towards the robot along −x."""
     world = drawer_world
     q, proximity = _scan(world, 0.40, y, yaw)
     assert isinstance(proximity, BaseProximity)
-    r = _probe_radius(world)
     lx, ly = CHASSIS_HALF
     lead = lx if corner_y is None else lx * math.cos(yaw) - corner_y * math.sin(yaw)
     nearest = int(np.argmin(proximity.distance_m))
-    assert proximity.distance_m[nearest] == pytest.approx(
-        PLINTH_FRONT_X - 0.40 - lead - r, abs=1e-9
-    )
+    assert proximity.distance_m[nearest] == pytest.approx(PLINTH_FRONT_X - 0.40 - lead, abs=1e-9)
     np.testing.assert_allclose(proximity.direction_world[nearest], [-1.0, 0.0], atol=1e-9)
     point = proximity.point_base_m[nearest]
     if corner_y is None:
-        assert point[0] == pytest.approx(lx + r, abs=1e-9) and abs(point[1]) <= ly + 1e-9
+        assert point[0] == pytest.approx(lx, abs=1e-9) and abs(point[1]) <= ly + 1e-9
     else:
-        assert np.linalg.norm(point - [lx, corner_y]) <= r + 1e-9  # on the leading corner
+        np.testing.assert_allclose(point, [lx, corner_y], atol=1e-6)  # the leading corner
     # every reading facing the plinth's front: its point lies its distance before that front
     facing = np.isclose(proximity.direction_world[:, 0], -1.0, atol=1e-9)
     assert facing.sum() >= 1
@@ -253,8 +249,7 @@ def test_base_proximity_is_empty_out_of_range_and_negative_in_contact(drawer_wor
     assert far.distance_m.shape == (0,) and far.point_base_m.shape == (0, 2)
     assert far.direction_world.shape == (0, 2)
     _, near = _scan(world, 0.55, 0.0, 0.0)  # 3 cm into the plinth
-    r = _probe_radius(world)
-    assert near.distance_m.min() == pytest.approx(-0.03 - r, abs=1e-9)
+    assert near.distance_m.min() == pytest.approx(-0.03, abs=1e-9)
     inside = near.distance_m < 0.0
     np.testing.assert_allclose(
         near.direction_world[inside], [[-1.0, 0.0]] * inside.sum(), atol=1e-9
@@ -289,5 +284,47 @@ def test_base_proximity_rows_predict_how_the_world_distance_changes(drawer_world
     for step in ([1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4], [-5e-5, 3e-5, -1e-4]):
         _, moved = _scan(world, *(q[:N_BASE] + step))
         change = moved.distance_m - rows.distance_m
-        # (to first order: a probe facing a carcass edge, not a face, curves by ~1e-8 here)
+        # (to first order: a corner facing a carcass edge, not a face, curves by ~1e-8 here)
         np.testing.assert_allclose(change, rows.J[:, :N_BASE] @ step, atol=1e-7)
+
+
+# ---------------------------------------------------------------------------- arm proximity
+
+
+def _arm_scan(world, q):
+    world.data.qpos[world.robot.qpos_adr] = q
+    mujoco.mj_forward(world.model, world.data)
+    world.data.time += PROXIMITY_PERIOD_S
+    return world.measure().arm_proximity
+
+
+def test_arm_proximity_reports_the_carcass_near_the_wrist_and_predicts_its_rate(drawer_world):
+    """The robot 10 cm nearer the drawer, its arm as at the start: the wrist within range of
+    the carcass front; the reading's rate through the robot model's point Jacobian (what the
+    controller computes) matches how the world's readings change."""
+    world = drawer_world
+    q = world.q_start.copy()
+    q[0] += 0.10
+    proximity = _arm_scan(world, q)
+    assert isinstance(proximity, ArmProximity)
+    assert len(proximity.distance_m) > 0
+    assert np.all(proximity.distance_m < ARM_PROXIMITY_RANGE_M)
+    assert set(proximity.link) <= {"link2", "link3", "link4", "link5", "link6"}  # arm to wrist
+    np.testing.assert_allclose(np.linalg.norm(proximity.direction_world, axis=1), 1.0, atol=1e-12)
+    kinematics = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS)
+    rows = arm_obstacle_distances(proximity, kinematics, q)
+    for joint in (N_BASE, N_BASE + 2, N_BASE + 4):  # the lift, the upper-arm roll, the forearm roll
+        step = np.zeros(len(q))
+        step[joint] = 1e-5
+        moved = _arm_scan(world, q + step)
+        assert moved.link == proximity.link
+        np.testing.assert_allclose(
+            moved.distance_m - proximity.distance_m, rows.J @ step, atol=1e-8
+        )
+
+
+def test_arm_proximity_leaves_the_hand_and_the_moving_part_out(drawer_world):
+    """At the start the hand holds the drawer's bar, centimetres from its front: no reading."""
+    proximity = _arm_scan(drawer_world, drawer_world.q_start)
+    assert len(proximity.distance_m) == 0
+    assert proximity.p_world_m.shape == (0, 3) and proximity.direction_world.shape == (0, 3)
