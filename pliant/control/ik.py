@@ -67,6 +67,7 @@ import numpy as np
 
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
+from pliant.control.dls import Damping, constrained_dls, weighted_dls
 from pliant.control.kinematics import Distances, HandKinematics
 from pliant.control.limits import (
     CollisionAvoidanceLimit,
@@ -77,9 +78,6 @@ from pliant.control.limits import (
 from pliant.errors import ParameterError
 
 _UNLIMITED = 1e300  # stand-in band edge of an unlimited joint [rad or m]
-_EYE6 = np.eye(6)
-_EYE6.setflags(write=False)
-_ROW_DAMPING = 1e-10  # μ of the inequality rows' M, against dependent rows
 _ROW_TOLERANCE = 1e-9  # a row counts as violated beyond this [m/s]
 
 
@@ -278,8 +276,9 @@ class WholeBodyIK:
         self._weight_inv = checks.frozen(1.0 / params.joint_weights)  # (n,) diagonal of W⁻¹
         self._qdot_max_inv_list = tuple((1.0 / qdot_max).tolist())  # (n,) 1 / q̇_max
         self._none_saturated = checks.frozen(np.zeros(n), dtype=bool)  # (n,) all False
-        self._damping_eye = checks.frozen(params.damping**2 * np.eye(6))  # (6, 6) λ₀² I
-        self._threshold_sq = params.singular_value_threshold**2  # ε²
+        self._damping = Damping.of(
+            params.damping, params.damping_max, params.singular_value_threshold
+        )
         self._null_clip = (-0.5 * qdot_max, 0.5 * qdot_max)  # (n,) each, the clip of q̇₀
         follow = params.hand_in_base_m
         # (x_b, y_b, atan2(y_b, x_b), k_b) of the base follow, or None
@@ -371,7 +370,7 @@ class WholeBodyIK:
         qdot_0 = np.array(qdot_0_list)  # (n,)
         if repulsion is not None:
             qdot_0 = np.clip(qdot_0 + repulsion, *self._null_clip)
-        qdot = self._weighted_dls(J, self._weight_inv, qdot_0, twist)
+        qdot = weighted_dls(J, self._weight_inv, qdot_0, twist, self._damping)
         # Step 4 check and step 5 ratio in one pass on Python floats: does any joint leave
         # [q_lower, q_upper] within dt, and max |q̇_i| / q̇_max,i.
         qdot_list = qdot.tolist()
@@ -435,61 +434,6 @@ class WholeBodyIK:
         for i, (rate, joint) in enumerate(zip(rates, self._joint_table, strict=False)):
             qdot_0[i] = min(max(qdot_0[i] + rate, joint[7]), joint[8])
 
-    def _damped_inverse(self, A: np.ndarray) -> np.ndarray:
-        """``(A + λ² I)⁻¹`` for ``A`` (6, 6) that already holds λ₀² I (step 3), in place."""
-        A_inv = np.linalg.inv(A)
-        sigma_sq = 1.0 / sum(A_inv.diagonal().tolist())  # σ̃² (the trace, without a numpy call)
-        threshold_sq = self._threshold_sq
-        if sigma_sq < threshold_sq:
-            A += (self.params.damping_max**2 * (1.0 - sigma_sq / threshold_sq)) * _EYE6
-            A_inv = np.linalg.inv(A)
-        return A_inv
-
-    def _weighted_dls(
-        self, J: np.ndarray, weight_inv: np.ndarray, qdot_0: np.ndarray, twist: np.ndarray
-    ) -> np.ndarray:
-        """``q̇₀ + J⁺(ẋ − J q̇₀)`` with the damped weighted pseudo-inverse (steps 2 and 3).
-
-        A zero in ``weight_inv`` removes that joint from the task: its ``q̇`` stays ``q̇₀``.
-        """
-        JW = J * weight_inv  # (6, n) J W⁻¹
-        A = JW.dot(J.T)  # (6, 6) J W⁻¹ Jᵀ
-        A += self._damping_eye
-        return qdot_0 + self._damped_inverse(A).dot(twist - J.dot(qdot_0)).dot(JW)
-
-    def _constrained_dls(
-        self,
-        J: np.ndarray,
-        weight_inv: np.ndarray,
-        qdot_0: np.ndarray,
-        twist: np.ndarray,
-        C: np.ndarray,
-        c: np.ndarray,
-    ) -> np.ndarray:
-        """Step 4 with rows: ``C q̇ = c`` first, the task in its null space (module docstring).
-
-        ``C`` (k, n), ``c`` (k,); zeros in ``weight_inv`` hold joints at ``qdot_0``.
-        """
-        CW = C * weight_inv  # (k, n) C W⁻¹
-        M = CW.dot(C.T)  # (k, k)
-        M += _ROW_DAMPING * np.eye(len(c))
-        y = qdot_0 + np.linalg.solve(M, c - C.dot(qdot_0)).dot(CW)  # (n,)
-        JW = J * weight_inv  # (6, n)
-        P = JW - JW.dot(C.T).dot(np.linalg.solve(M, CW))  # (6, n) (N W⁻¹ Jᵀ)ᵀ
-        A = P.dot(J.T)  # (6, 6) J N W⁻¹ Jᵀ, symmetric positive semi-definite
-        # A row that takes a task direction leaves A singular in it: damp each eigen-direction
-        # by its own σ² (step 3's rule per direction), so that the task yields only there.
-        sigma_sq, U = np.linalg.eigh(A)  # ascending σ², (6, 6)
-        threshold_sq = self._threshold_sq
-        damping_sq = np.where(
-            sigma_sq < threshold_sq,
-            self.params.damping**2
-            + self.params.damping_max**2 * (1.0 - np.maximum(sigma_sq, 0.0) / threshold_sq),
-            self.params.damping**2,
-        )
-        A_inv = (U / (np.maximum(sigma_sq, 0.0) + damping_sq)).dot(U.T)
-        return y + A_inv.dot(twist - J.dot(y)).dot(P)
-
     def _saturate(
         self,
         J: np.ndarray,
@@ -525,11 +469,11 @@ class WholeBodyIK:
             np.copyto(preset, np.minimum(np.maximum(qdot, held_min), held_max), where=new)
             np.copyto(weight_inv, 0.0, where=new)
             if active is not None and active.any():
-                qdot = self._constrained_dls(
-                    J, weight_inv, preset, twist, rows.G[active], rows.h[active]
+                qdot = constrained_dls(
+                    J, weight_inv, preset, twist, rows.G[active], rows.h[active], self._damping
                 )
             else:
-                qdot = self._weighted_dls(J, weight_inv, preset, twist)
+                qdot = weighted_dls(J, weight_inv, preset, twist, self._damping)
             new = (qdot < lower) | (qdot > upper)
             new &= ~saturated
             new_rows = None

@@ -35,11 +35,12 @@ from pliant.sim.robot import (
     GRASP_SITE,
     JOINTS,
     MANIPULATOR_JOINTS,
+    N_BASE,
     SELF_COLLISION_PAIRS,
     robot_model,
 )
 from pliant.sim.stance import APPROACHES, Placement
-from pliant.sim.world import ENCODER_GEAR_RATIO, N_BASE, World
+from pliant.sim.world import ENCODER_GEAR_RATIO, World
 
 OUTCOMES = (
     "opened",

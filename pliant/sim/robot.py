@@ -34,6 +34,8 @@ LIFT_JOINT = "torso_lift"
 ARM_JOINTS: tuple[str, ...] = tuple(f"arm_{i}" for i in range(1, 8))
 MANIPULATOR_JOINTS: tuple[str, ...] = (LIFT_JOINT, *ARM_JOINTS)  # torque (force) controlled
 JOINTS: tuple[str, ...] = BASE_JOINTS + MANIPULATOR_JOINTS  # the order of q
+N_BASE = len(BASE_JOINTS)  # the base's entries of q: x, y, yaw
+N_ARM = len(MANIPULATOR_JOINTS)  # the manipulator's: lift and arm
 
 BASE_ACTUATORS: tuple[str, ...] = ("base_x_vel", "base_y_vel", "base_yaw_vel")  # take velocities
 MANIPULATOR_ACTUATORS: tuple[str, ...] = (

@@ -19,10 +19,7 @@ from pliant.control import checks
 from pliant.errors import ParameterError, PliantError
 from pliant.sim.contacts import SELF_CLEARANCE_CAP_M, RobotContacts
 from pliant.sim.kinematics import MujocoKinematics
-from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices
-
-N_BASE = 3
-N_ARM = len(JOINTS) - N_BASE  # the manipulator: lift and arm
+from pliant.sim.robot import GRASP_SITE, JOINTS, N_ARM, N_BASE, Q_READY, RobotIndices
 
 NOMINAL_REACH_M = 0.76
 """Distance from the base centre to the handle, along the approach, of a nominal placement [m]:

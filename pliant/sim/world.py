@@ -18,7 +18,6 @@ start (:mod:`pliant.sim.stance`) has the hand already on the handle.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import mujoco
@@ -40,10 +39,12 @@ from pliant.sim.mechanisms import (
     goal,
     mechanism_state,
 )
+from pliant.sim.proximity import ProximitySensor
 from pliant.sim.robot import (
     GRASP_SITE,
     GRIPPER_BODY,
     JOINTS,
+    N_BASE,
     RobotIndices,
     load_robot_spec,
     robot_model,
@@ -57,9 +58,6 @@ from pliant.sim.sensors import (
 )
 from pliant.sim.stance import Placement, PlacementError, stance
 
-N_BASE = 3
-N_ARM = len(JOINTS) - N_BASE  # the manipulator: lift and arm
-
 ENCODER_GEAR_RATIO = 100.0
 """Motor revolutions per joint revolution seen by the encoders. The paper's arm reads 4096-count
 MR encoders (Sec. III-A) without saying where they sit; on a harmonic-drive arm like it they sit
@@ -69,26 +67,6 @@ joint-side encoders instead (one count = 2π/4096 rad, 0.9 mm at the hand); see
 
 LIFT_RESOLUTION_M = 1e-5
 """Resolution of the torso lift's encoder [m] (a ball-screw motor encoder)."""
-
-PROXIMITY_RANGE_M = 0.25
-"""Range of the base's proximity sensing (a laser scanner at the chassis, sonars on the torso):
-furniture closer than this to the chassis or torso outline is reported [m]."""
-
-ARM_PROXIMITY_LINKS = ("upper_arm", "elbow", "forearm", "wrist")
-"""The arm's collision geoms the arm's proximity sensing watches (a depth camera or a proximity
-skin): the hand, at the handle by design, is left out."""
-
-ARM_PROXIMITY_RANGE_M = 0.15
-"""Furniture (the static carcass and plinth; not the moving part the hand holds) closer than
-this to one of :data:`ARM_PROXIMITY_LINKS` is reported [m]."""
-
-PROXIMITY_PERIOD_S = 0.02
-"""Scan period of the proximity sensing [s] (50 Hz, a laser scanner's rate)."""
-
-PROXIMITY_OUTLINE = ("chassis", "torso")
-"""The robot's collision geoms whose outline the proximity sensing measures from: a scanner's
-obstacle points, with the robot's footprint, give the nearest point of the outline to each
-obstacle (a few points on the outline would miss a cabinet's corner between them)."""
 
 BASE_LINEAR_RESOLUTION_M = 1e-5
 """Resolution of the base odometry in x and y [m] (wheel encoders through the kinematics)."""
@@ -225,11 +203,7 @@ class World:
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._contacts = RobotContacts(self.model)
-        self._proximity_pairs = self._outline_furniture_pairs()
-        self._arm_pairs = self._arm_furniture_pairs()
-        # the last readings, held between scans
-        self._proximity: tuple[BaseProximity, ArmProximity] | None = None
-        self._fromto = np.empty(6)
+        self._proximity = ProximitySensor(self.model, self.names)
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._views = _Views(self.data, self)
         self._spring = GraspSpring(
@@ -256,36 +230,6 @@ class World:
 
     # ---------------------------------------------------------------------------- set-up
 
-    def _arm_furniture_pairs(self) -> tuple[tuple[int, str, tuple[int, ...]], ...]:
-        """(arm geom, its body's name, the static furniture geoms it watches)."""
-        model = self.model
-        static = model.body(self.names.static_body).id
-        furniture = tuple(
-            g
-            for g in range(model.ngeom)
-            if model.geom_bodyid[g] == static and model.geom_contype[g]
-        )
-        out = []
-        for name in ARM_PROXIMITY_LINKS:
-            geom = model.geom(name).id
-            out.append((geom, model.body(model.geom_bodyid[geom]).name, furniture))
-        return tuple(out)
-
-    def _outline_furniture_pairs(self) -> tuple[tuple[int, tuple[int, ...]], ...]:
-        """(outline geom, the furniture geoms it watches) for the proximity sensing."""
-        model = self.model
-        furniture = {
-            model.body(self.names.static_body).id,
-            model.body(self.names.moving_body).id,
-        }
-        outline = [model.geom(name).id for name in PROXIMITY_OUTLINE]
-        device = tuple(
-            g
-            for g in range(model.ngeom)
-            if model.geom_bodyid[g] in furniture and model.geom_contype[g]
-        )
-        return tuple((geom, device) for geom in outline)
-
     def reset(self) -> None:
         """Back to the start: mechanism closed, arm on the handle, grasp held, at rest, no
         push on the handle, the F/T noise generator re-seeded."""
@@ -299,8 +243,7 @@ class World:
         self.latch.update(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self.grasp_held = True
-        self._proximity = None
-        self._next_scan_s = 0.0
+        self._proximity.reset()
         self._spring.reset()
         self._grasp_wrench = np.zeros(6)
         self.handle_push_n = np.zeros(3)
@@ -423,77 +366,8 @@ class World:
         # the sensor (docs/conventions.md): the opposite sign.
         raw = np.negative(self.data.sensordata[views.ft], out=views.raw)
         wrench = self._ft.read(raw)
-        base, arm = self._scan()
+        base, arm = self._proximity.read(self.data, views.qpos_robot)
         return Measurement(reading.q, reading.qdot, wrench, base, arm)
-
-    def _scan(self) -> tuple[BaseProximity, ArmProximity]:
-        """The proximity readings, scanned every :data:`PROXIMITY_PERIOD_S` (held in
-        between)."""
-        if self._proximity is None or self.data.time >= self._next_scan_s - 1e-9:
-            self._next_scan_s = self.data.time + PROXIMITY_PERIOD_S
-            self._proximity = (self._base_proximity(), self._arm_proximity())
-        return self._proximity
-
-    def _arm_proximity(self) -> ArmProximity:
-        """Furniture near the arm: for each of :data:`ARM_PROXIMITY_LINKS` and each static
-        furniture geom within :data:`ARM_PROXIMITY_RANGE_M` of it, their nearest points."""
-        model, data, fromto = self.model, self.data, self._fromto
-        distances, links, points, directions = [], [], [], []
-        for geom, link, furniture in self._arm_pairs:
-            for furniture_geom in furniture:
-                distance = mujoco.mj_geomDistance(
-                    model, data, geom, furniture_geom, ARM_PROXIMITY_RANGE_M, fromto
-                )
-                if distance >= ARM_PROXIMITY_RANGE_M:
-                    continue
-                segment = fromto[:3] - fromto[3:]  # from the furniture to the arm
-                length = float(np.sqrt(segment.dot(segment)))
-                if length < 1e-12:
-                    continue
-                distances.append(distance)
-                links.append(link)
-                points.append(fromto[:3].copy())
-                directions.append(segment * (math.copysign(1.0, distance) / length))
-        return ArmProximity(
-            np.array(distances, dtype=float),
-            tuple(links),
-            np.array(points, dtype=float).reshape(-1, 3),
-            np.array(directions, dtype=float).reshape(-1, 3),
-        )
-
-    def _base_proximity(self) -> BaseProximity:
-        """Furniture near the chassis and torso outline: for each outline geom
-        (:data:`PROXIMITY_OUTLINE`) and each furniture geom within :data:`PROXIMITY_RANGE_M`
-        of it, their nearest points."""
-        model, data, fromto = self.model, self.data, self._fromto
-        x, y, yaw = self._views.qpos_robot[:N_BASE].tolist()
-        c, s = math.cos(yaw), math.sin(yaw)
-        found = []
-        for outline, device in self._proximity_pairs:
-            for furniture_geom in device:
-                nearest = mujoco.mj_geomDistance(
-                    model, data, outline, furniture_geom, PROXIMITY_RANGE_M, fromto
-                )
-                if nearest < PROXIMITY_RANGE_M:
-                    found.append(self._reading(nearest, fromto.tolist(), x, y, c, s))
-        rows = np.array([r for r in found if r is not None], dtype=float).reshape(-1, 5)
-        return BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
-
-    @staticmethod
-    def _reading(
-        distance: float, fromto: list[float], x: float, y: float, c: float, s: float
-    ) -> tuple[float, float, float, float, float] | None:
-        """One proximity reading from MuJoCo's nearest points (robot's first, then the
-        furniture's): (distance, robot point in the base frame (x, y), unit horizontal direction
-        from the obstacle to the robot (x, y)); None for an obstacle right above or below."""
-        rx, ry, _, ox, oy, _ = fromto
-        sign = 1.0 if distance >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
-        dx, dy = sign * (rx - ox), sign * (ry - oy)
-        horizontal = math.hypot(dx, dy)
-        if horizontal < 1e-9:
-            return None  # not in the scan's plane
-        px, py = rx - x, ry - y
-        return (distance, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
 
     def truth(self) -> GroundTruth:
         """Ground truth for evaluation only; never feed it to the controller."""

@@ -34,10 +34,11 @@ from pliant.sim.robot import (
     JOINTS,
     MANIPULATOR_ACTUATORS,
     MANIPULATOR_JOINTS,
+    N_BASE,
     Q_READY,
     robot_model,
 )
-from pliant.sim.world import N_BASE, World
+from pliant.sim.world import World
 
 V_D = 0.03  # [m/s]
 D0 = np.array([0.0, -1.0, -1.0]) / math.sqrt(2.0)

@@ -1,0 +1,168 @@
+"""The robot's proximity sensing in the simulated world: what a base laser scanner and an
+arm depth camera would report of the furniture near the robot.
+
+For the base, the nearest points between the chassis and torso outline and each furniture geom
+(:class:`pliant.control.limits.BaseProximity`); for the arm, between upper arm, elbow, forearm
+and wrist and each static furniture geom (:class:`pliant.control.limits.ArmProximity`). Both are
+scanned every :data:`PROXIMITY_PERIOD_S` and held in between. They are what the controller's
+obstacle damper reads (``docs/controller.md`` §5); the controller never sees the model.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from pliant.control.limits import ArmProximity, BaseProximity
+from pliant.sim.mechanisms import MechanismNames
+from pliant.sim.robot import N_BASE
+
+PROXIMITY_RANGE_M = 0.25
+"""Range of the base's proximity sensing (a laser scanner at the chassis, sonars on the torso):
+furniture closer than this to the chassis or torso outline is reported [m]."""
+
+ARM_PROXIMITY_LINKS = ("upper_arm", "elbow", "forearm", "wrist")
+"""The arm's collision geoms the arm's proximity sensing watches (a depth camera or a proximity
+skin): the hand, at the handle by design, is left out."""
+
+ARM_PROXIMITY_RANGE_M = 0.15
+"""Furniture (the static carcass and plinth; not the moving part the hand holds) closer than
+this to one of :data:`ARM_PROXIMITY_LINKS` is reported [m]."""
+
+PROXIMITY_PERIOD_S = 0.02
+"""Scan period of the proximity sensing [s] (50 Hz, a laser scanner's rate)."""
+
+PROXIMITY_OUTLINE = ("chassis", "torso")
+"""The robot's collision geoms whose outline the proximity sensing measures from: a scanner's
+obstacle points, with the robot's footprint, give the nearest point of the outline to each
+obstacle (a few points on the outline would miss a cabinet's corner between them)."""
+
+
+class ProximitySensor:
+    """The proximity sensing of one world.
+
+    Args:
+        model: the compiled world (robot and one mechanism).
+        names: the mechanism's element names (its static and moving bodies are the furniture).
+    """
+
+    def __init__(self, model: mujoco.MjModel, names: MechanismNames) -> None:
+        self.model = model
+        self.names = names
+        self._base_pairs = self._outline_furniture_pairs()
+        self._arm_pairs = self._arm_furniture_pairs()
+        self._fromto = np.empty(6)  # mj_geomDistance's nearest points
+        self._last: tuple[BaseProximity, ArmProximity] | None = None  # held between scans
+        self._next_scan_s = 0.0
+        self._data: mujoco.MjData | None = None
+        self._base_pose: list[float] = [0.0, 0.0, 0.0]
+
+    def reset(self) -> None:
+        """Forget the last scan: the next :meth:`read` scans."""
+        self._last = None
+        self._next_scan_s = 0.0
+
+    def read(
+        self, data: mujoco.MjData, base_pose: np.ndarray
+    ) -> tuple[BaseProximity, ArmProximity]:
+        """The readings at ``data.time``: a fresh scan every :data:`PROXIMITY_PERIOD_S`, the
+        last one in between. ``base_pose`` is the base's (x, y, yaw) [m, rad] (the frame of
+        the base readings' points)."""
+        if self._last is None or data.time >= self._next_scan_s - 1e-9:
+            self._next_scan_s = data.time + PROXIMITY_PERIOD_S
+            self._data, self._base_pose = data, base_pose[:N_BASE].tolist()
+            self._last = (self._base_proximity(), self._arm_proximity())
+        return self._last
+
+    def _arm_furniture_pairs(self) -> tuple[tuple[int, str, tuple[int, ...]], ...]:
+        """(arm geom, its body's name, the static furniture geoms it watches)."""
+        model = self.model
+        static = model.body(self.names.static_body).id
+        furniture = tuple(
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] == static and model.geom_contype[g]
+        )
+        out = []
+        for name in ARM_PROXIMITY_LINKS:
+            geom = model.geom(name).id
+            out.append((geom, model.body(model.geom_bodyid[geom]).name, furniture))
+        return tuple(out)
+
+    def _outline_furniture_pairs(self) -> tuple[tuple[int, tuple[int, ...]], ...]:
+        """(outline geom, the furniture geoms it watches) for the proximity sensing."""
+        model = self.model
+        furniture = {
+            model.body(self.names.static_body).id,
+            model.body(self.names.moving_body).id,
+        }
+        outline = [model.geom(name).id for name in PROXIMITY_OUTLINE]
+        device = tuple(
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] in furniture and model.geom_contype[g]
+        )
+        return tuple((geom, device) for geom in outline)
+
+    def _arm_proximity(self) -> ArmProximity:
+        """Furniture near the arm: for each of :data:`ARM_PROXIMITY_LINKS` and each static
+        furniture geom within :data:`ARM_PROXIMITY_RANGE_M` of it, their nearest points."""
+        model, data, fromto = self.model, self._data, self._fromto
+        distances, links, points, directions = [], [], [], []
+        for geom, link, furniture in self._arm_pairs:
+            for furniture_geom in furniture:
+                distance = mujoco.mj_geomDistance(
+                    model, data, geom, furniture_geom, ARM_PROXIMITY_RANGE_M, fromto
+                )
+                if distance >= ARM_PROXIMITY_RANGE_M:
+                    continue
+                segment = fromto[:3] - fromto[3:]  # from the furniture to the arm
+                length = float(np.sqrt(segment.dot(segment)))
+                if length < 1e-12:
+                    continue
+                distances.append(distance)
+                links.append(link)
+                points.append(fromto[:3].copy())
+                directions.append(segment * (math.copysign(1.0, distance) / length))
+        return ArmProximity(
+            np.array(distances, dtype=float),
+            tuple(links),
+            np.array(points, dtype=float).reshape(-1, 3),
+            np.array(directions, dtype=float).reshape(-1, 3),
+        )
+
+    def _base_proximity(self) -> BaseProximity:
+        """Furniture near the chassis and torso outline: for each outline geom
+        (:data:`PROXIMITY_OUTLINE`) and each furniture geom within :data:`PROXIMITY_RANGE_M`
+        of it, their nearest points."""
+        model, data, fromto = self.model, self._data, self._fromto
+        x, y, yaw = self._base_pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        found = []
+        for outline, device in self._base_pairs:
+            for furniture_geom in device:
+                nearest = mujoco.mj_geomDistance(
+                    model, data, outline, furniture_geom, PROXIMITY_RANGE_M, fromto
+                )
+                if nearest < PROXIMITY_RANGE_M:
+                    found.append(self._reading(nearest, fromto.tolist(), x, y, c, s))
+        rows = np.array([r for r in found if r is not None], dtype=float).reshape(-1, 5)
+        return BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
+
+    @staticmethod
+    def _reading(
+        distance: float, fromto: list[float], x: float, y: float, c: float, s: float
+    ) -> tuple[float, float, float, float, float] | None:
+        """One proximity reading from MuJoCo's nearest points (robot's first, then the
+        furniture's): (distance, robot point in the base frame (x, y), unit horizontal direction
+        from the obstacle to the robot (x, y)); None for an obstacle right above or below."""
+        rx, ry, _, ox, oy, _ = fromto
+        sign = 1.0 if distance >= 0.0 else -1.0  # MuJoCo's segment flips in penetration
+        dx, dy = sign * (rx - ox), sign * (ry - oy)
+        horizontal = math.hypot(dx, dy)
+        if horizontal < 1e-9:
+            return None  # not in the scan's plane
+        px, py = rx - x, ry - y
+        return (distance, c * px + s * py, -s * px + c * py, dx / horizontal, dy / horizontal)
