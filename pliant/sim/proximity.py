@@ -1,7 +1,8 @@
 """The robot's proximity sensing in the simulated world: what a base laser scanner and an
 arm depth camera would report of the furniture near the robot.
 
-For the base, the nearest points between the chassis and torso outline and each furniture geom
+For the base, the nearest points between the chassis and torso outline and each furniture
+geom, and the nearest furniture point to each footprint point of that outline
 (:class:`pliant.control.limits.BaseProximity`); for the arm, between upper arm, elbow, forearm
 and wrist and each static furniture geom (:class:`pliant.control.limits.ArmProximity`). Both are
 scanned every :data:`PROXIMITY_PERIOD_S` and held in between. They are what the controller's
@@ -37,7 +38,13 @@ PROXIMITY_PERIOD_S = 0.02
 PROXIMITY_OUTLINE = ("chassis", "torso")
 """The robot's collision geoms whose outline the proximity sensing measures from: a scanner's
 obstacle points, with the robot's footprint, give the nearest point of the outline to each
-obstacle (a few points on the outline would miss a cabinet's corner between them)."""
+obstacle (footprint points alone would miss a cabinet's corner between them)."""
+
+FOOTPRINT_PREFIX = "probe_"
+"""Name prefix of the footprint points of ``robot.xml`` (corners and edge middles of the
+chassis and torso outline): from each, the nearest furniture point is reported too, so that a
+face parallel to a panel is held at both ends (the outline's one nearest point jumps from end
+to end as the base turns, and the base crept in between)."""
 
 
 class ProximitySensor:
@@ -51,7 +58,11 @@ class ProximitySensor:
     def __init__(self, model: mujoco.MjModel, names: MechanismNames) -> None:
         self.model = model
         self.names = names
-        self._base_pairs = self._outline_furniture_pairs()
+        self._outline = tuple(model.geom(name).id for name in PROXIMITY_OUTLINE)
+        self._furniture = self._furniture_geoms()
+        self._footprint = tuple(
+            g for g in range(model.ngeom) if model.geom(g).name.startswith(FOOTPRINT_PREFIX)
+        )
         self._arm_pairs = self._arm_furniture_pairs()
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points
         self._last: tuple[BaseProximity, ArmProximity] | None = None  # held between scans
@@ -91,20 +102,18 @@ class ProximitySensor:
             out.append((geom, model.body(model.geom_bodyid[geom]).name, furniture))
         return tuple(out)
 
-    def _outline_furniture_pairs(self) -> tuple[tuple[int, tuple[int, ...]], ...]:
-        """(outline geom, the furniture geoms it watches) for the proximity sensing."""
+    def _furniture_geoms(self) -> tuple[int, ...]:
+        """The colliding geoms of the mechanism's static and moving bodies."""
         model = self.model
         furniture = {
             model.body(self.names.static_body).id,
             model.body(self.names.moving_body).id,
         }
-        outline = [model.geom(name).id for name in PROXIMITY_OUTLINE]
-        device = tuple(
+        return tuple(
             g
             for g in range(model.ngeom)
             if model.geom_bodyid[g] in furniture and model.geom_contype[g]
         )
-        return tuple((geom, device) for geom in outline)
 
     def _arm_proximity(self) -> ArmProximity:
         """Furniture near the arm: for each of :data:`ARM_PROXIMITY_LINKS` and each static
@@ -136,18 +145,29 @@ class ProximitySensor:
     def _base_proximity(self) -> BaseProximity:
         """Furniture near the chassis and torso outline: for each outline geom
         (:data:`PROXIMITY_OUTLINE`) and each furniture geom within :data:`PROXIMITY_RANGE_M`
-        of it, their nearest points."""
+        of it, their nearest points; for each footprint point, the nearest furniture point
+        within that range."""
         model, data, fromto = self.model, self._data, self._fromto
         x, y, yaw = self._base_pose
         c, s = math.cos(yaw), math.sin(yaw)
         found = []
-        for outline, device in self._base_pairs:
-            for furniture_geom in device:
+        for outline in self._outline:
+            for furniture_geom in self._furniture:
                 nearest = mujoco.mj_geomDistance(
                     model, data, outline, furniture_geom, PROXIMITY_RANGE_M, fromto
                 )
                 if nearest < PROXIMITY_RANGE_M:
                     found.append(self._reading(nearest, fromto.tolist(), x, y, c, s))
+        for point in self._footprint:
+            nearest, points = PROXIMITY_RANGE_M, None
+            for furniture_geom in self._furniture:
+                distance = mujoco.mj_geomDistance(
+                    model, data, point, furniture_geom, nearest, fromto
+                )
+                if distance < nearest:
+                    nearest, points = distance, fromto.tolist()
+            if points is not None:
+                found.append(self._reading(nearest, points, x, y, c, s))
         rows = np.array([r for r in found if r is not None], dtype=float).reshape(-1, 5)
         return BaseProximity(rows[:, 0], rows[:, 1:3], rows[:, 3:5])
 

@@ -15,7 +15,12 @@ from pliant.control.limits import (
 )
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import drawer
-from pliant.sim.proximity import ARM_PROXIMITY_RANGE_M, PROXIMITY_PERIOD_S, PROXIMITY_RANGE_M
+from pliant.sim.proximity import (
+    ARM_PROXIMITY_RANGE_M,
+    FOOTPRINT_PREFIX,
+    PROXIMITY_PERIOD_S,
+    PROXIMITY_RANGE_M,
+)
 from pliant.sim.robot import GRASP_SITE, JOINTS, N_BASE, robot_model
 from pliant.sim.sensors import ForceTorqueNoise
 from pliant.sim.world import World
@@ -39,6 +44,15 @@ def _scan(world, x, y, yaw):
     return q, world.measure().base_proximity
 
 
+def _footprint_radius(world):
+    """The radius of the footprint points (small spheres at the outline's corners and edges)."""
+    points = [
+        g for g in range(world.model.ngeom) if world.model.geom(g).name.startswith(FOOTPRINT_PREFIX)
+    ]
+    assert points
+    return float(world.model.geom_size[points[0]][0])
+
+
 def _world_x(q, point_base):
     c, s = math.cos(q[2]), math.sin(q[2])
     return q[0] + c * point_base[:, 0] - s * point_base[:, 1]
@@ -54,21 +68,27 @@ def drawer_world():
 )
 def test_base_proximity_reports_the_plinth_ahead_of_the_chassis(drawer_world, y, yaw, corner_y):
     """The chassis' front 12 cm (straight) or less (turned: its front corner leads) before the
-    plinth under the drawer: the nearest reading is at that distance, seen from the chassis'
-    leading point, from the obstacle towards the robot along −x."""
+    plinth under the drawer: the nearest reading is at that distance (less the footprint
+    point's radius), seen from the chassis' leading point, from the obstacle towards the robot
+    along −x."""
     world = drawer_world
     q, proximity = _scan(world, 0.40, y, yaw)
     assert isinstance(proximity, BaseProximity)
+    r = _footprint_radius(world)
     lx, ly = CHASSIS_HALF
     lead = lx if corner_y is None else lx * math.cos(yaw) - corner_y * math.sin(yaw)
     nearest = int(np.argmin(proximity.distance_m))
-    assert proximity.distance_m[nearest] == pytest.approx(PLINTH_FRONT_X - 0.40 - lead, abs=1e-9)
+    assert proximity.distance_m[nearest] == pytest.approx(
+        PLINTH_FRONT_X - 0.40 - lead - r, abs=1e-9
+    )
     np.testing.assert_allclose(proximity.direction_world[nearest], [-1.0, 0.0], atol=1e-9)
     point = proximity.point_base_m[nearest]
     if corner_y is None:
-        assert point[0] == pytest.approx(lx, abs=1e-9) and abs(point[1]) <= ly + 1e-9
+        assert point[0] == pytest.approx(lx + r, abs=1e-9) and abs(point[1]) <= ly + 1e-9
     else:
-        np.testing.assert_allclose(point, [lx, corner_y], atol=1e-6)  # the leading corner
+        assert np.linalg.norm(point - [lx, corner_y]) <= r + 1e-9  # at the leading corner
+    # the outline's own nearest point is there too, at the outline's distance
+    assert np.any(np.isclose(proximity.distance_m, PLINTH_FRONT_X - 0.40 - lead, atol=1e-9))
     # every reading facing the plinth's front: its point lies its distance before that front
     facing = np.isclose(proximity.direction_world[:, 0], -1.0, atol=1e-9)
     assert facing.sum() >= 1
@@ -84,7 +104,7 @@ def test_base_proximity_is_empty_out_of_range_and_negative_in_contact(drawer_wor
     assert far.distance_m.shape == (0,) and far.point_base_m.shape == (0, 2)
     assert far.direction_world.shape == (0, 2)
     _, near = _scan(world, 0.55, 0.0, 0.0)  # 3 cm into the plinth
-    assert near.distance_m.min() == pytest.approx(-0.03, abs=1e-9)
+    assert near.distance_m.min() == pytest.approx(-0.03 - _footprint_radius(world), abs=1e-9)
     inside = near.distance_m < 0.0
     np.testing.assert_allclose(
         near.direction_world[inside], [[-1.0, 0.0]] * inside.sum(), atol=1e-9

@@ -326,8 +326,11 @@ def test_geom_classes_separate_visual_and_collision(model: mujoco.MjModel) -> No
     robot = [i for i in range(model.ngeom) if model.geom_bodyid[i] != 0]
     visual = [i for i in robot if model.geom_group[i] == 2]
     collision = [i for i in robot if model.geom_group[i] == 3]
-    assert len(visual) + len(collision) == len(robot) and collision
-    assert all(model.geom_contype[i] == model.geom_conaffinity[i] == 0 for i in visual)
+    # footprint points of the base's proximity sensing: points, hidden, touching nothing
+    points = [i for i in robot if model.geom(i).name.startswith("probe_")]
+    assert len(visual) + len(collision) + len(points) == len(robot) and collision
+    assert all(model.geom_contype[i] == model.geom_conaffinity[i] == 0 for i in visual + points)
+    assert all(model.geom_group[i] not in (2, 3) for i in points)
     assert all(model.geom_contype[i] == model.geom_conaffinity[i] == 1 for i in collision)
     assert model.nexclude == 0
 

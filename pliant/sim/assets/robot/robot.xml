@@ -55,6 +55,14 @@
       <default class="collision">
         <geom group="3" material="collision"/>
       </default>
+      <!-- Footprint points of the chassis and torso outline (corners and edge middles; no
+           contact, no mass, hidden in group 5). The base's proximity sensing measures the
+           furniture from each of them as well as from the outline boxes: a box face parallel
+           to a panel then gives the damper a row at each end, not one at a corner that jumps
+           from end to end as the base turns. -->
+      <default class="probe">
+        <geom type="sphere" size="0.005" contype="0" conaffinity="0" group="5" mass="0"/>
+      </default>
 
       <!-- Base: drives that take a velocity command and hold it under load, like the wheel
            servos of an omnidirectional platform (PI on wheel speed): an `intvelocity`
@@ -120,6 +128,14 @@
       <!-- Chassis 0.60 x 0.44 x 0.32 m (0.51 m wide over the wheels), top 0.35 m. -->
       <inertial pos="0 0 0.19" mass="60" diaginertia="1.48 2.31 2.77"/>
       <geom name="chassis" class="collision" type="box" size="0.3 0.22 0.16" pos="0 0 0.19"/>
+      <geom name="probe_base_0" class="probe" pos="0.3 0.22 0.19"/>
+      <geom name="probe_base_1" class="probe" pos="0.3 0 0.19"/>
+      <geom name="probe_base_2" class="probe" pos="0.3 -0.22 0.19"/>
+      <geom name="probe_base_3" class="probe" pos="0 0.22 0.19"/>
+      <geom name="probe_base_4" class="probe" pos="0 -0.22 0.19"/>
+      <geom name="probe_base_5" class="probe" pos="-0.3 0.22 0.19"/>
+      <geom name="probe_base_6" class="probe" pos="-0.3 0 0.19"/>
+      <geom name="probe_base_7" class="probe" pos="-0.3 -0.22 0.19"/>
       <geom class="visual" type="box" size="0.3 0.22 0.16" pos="0 0 0.19" material="chassis"/>
       <geom class="visual" type="cylinder" size="0.05" fromto="0.2 0.225 0.05 0.2 0.255 0.05"
         material="rubber"/>
@@ -143,6 +159,12 @@
         <joint name="torso_lift" class="lift" axis="0 0 1" range="-0.40 0.25"/>
         <inertial pos="-0.01 0 0.85" mass="12" diaginertia="0.55 0.49 0.16"/>
         <geom name="torso" class="collision" type="box" size="0.11 0.17 0.35" pos="-0.01 0 0.85"/>
+        <geom name="probe_torso_0" class="probe" pos="0.10 0.17 0.6"/>
+        <geom name="probe_torso_1" class="probe" pos="0.10 0.0 0.6"/>
+        <geom name="probe_torso_2" class="probe" pos="0.10 -0.17 0.6"/>
+        <geom name="probe_torso_3" class="probe" pos="0.10 0.17 1.0"/>
+        <geom name="probe_torso_4" class="probe" pos="0.10 0.0 1.0"/>
+        <geom name="probe_torso_5" class="probe" pos="0.10 -0.17 1.0"/>
         <geom class="visual" type="box" size="0.11 0.17 0.35" pos="-0.01 0 0.85"
           material="torso"/>
         <!-- Bracket carrying the right shoulder in front of the torso. -->
