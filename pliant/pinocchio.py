@@ -366,6 +366,23 @@ class PinocchioKinematics:
         J = np.array(found_J, dtype=float).reshape(len(found_d), self.n_joints)  # (m, n)
         return Distances(np.array(found_d, dtype=float), self._to_q_rates(J, q), tuple(found_pairs))
 
+    def point_jacobian(self, q: np.ndarray, link: str, p_world: np.ndarray) -> np.ndarray:
+        """The (3, n) Jacobian of the world point ``p_world`` (3,) [m] fixed to the frame
+        ``link`` (a body of the model), at ``q`` (n,): ``J_v − [p − o]ₓ J_ω`` of the frame's
+        parent joint (``LOCAL_WORLD_ALIGNED``); columns follow ``q`` as in :meth:`evaluate`."""
+        q = self._forward(q)
+        model = self._model
+        if not model.existFrame(link):
+            raise ParameterError(f"link must be a frame of the model, got {link!r}")
+        joint = model.frames[model.getFrameId(link)].parentJoint
+        if joint == 0:  # fixed to the universe
+            return np.zeros((3, self.n_joints))
+        J = pin.getJointJacobian(model, self._data, joint, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
+        r = np.asarray(p_world, dtype=float) - self._data.oMi[joint].translation
+        # v_p = v_o + ω × r = v_o − [r]ₓ ω
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        return self._to_q_rates(J[:3] - skew @ J[3:], q)
+
     def _point_row(
         self,
         joint: int,

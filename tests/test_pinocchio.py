@@ -15,7 +15,7 @@ coal = pytest.importorskip("coal")  # pinocchio's collision library
 mujoco = pytest.importorskip("mujoco")
 
 from pliant.control.ik import WholeBodyIK, WholeBodyIKParams  # noqa: E402
-from pliant.control.kinematics import CollisionKinematics, Kinematics  # noqa: E402
+from pliant.control.kinematics import CollisionKinematics, Kinematics, PointKinematics  # noqa: E402
 from pliant.control.limits import CollisionAvoidanceParams  # noqa: E402
 from pliant.errors import ParameterError  # noqa: E402
 from pliant.pinocchio import PinocchioKinematics  # noqa: E402
@@ -547,3 +547,32 @@ def test_mjcf_distances_agree_with_mujoco(model: mujoco.MjModel) -> None:
             np.testing.assert_allclose(rows[pair][1], row, rtol=0, atol=atol, err_msg=pair)
             compared += 1
     assert compared > 100
+
+
+@pytest.mark.parametrize("planar", [False, True], ids=["mjcf", "urdf-planar"])
+def test_point_jacobians_agree_with_mujoco(model: mujoco.MjModel, tmp_path: Path, planar) -> None:
+    """The arm's obstacle damper needs a link point's velocity: the same on both adapters."""
+    if planar:
+        path = tmp_path / "pliant.urdf"
+        path.write_text(_urdf(model))
+        kinematics = PinocchioKinematics.from_urdf(path, GRASP_SITE, planar_base=True)
+    else:
+        kinematics = PinocchioKinematics(pin.buildModelFromMJCF(str(ROBOT_XML)), GRASP_SITE)
+    assert isinstance(kinematics, PointKinematics)
+    reference = MujocoKinematics(model)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(4)
+    for q in _configurations(model, 10):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        for link in ("link3", "link5", "gripper"):
+            body = model.body(link).id
+            point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ rng.normal(size=3) * 0.05
+            np.testing.assert_allclose(
+                kinematics.point_jacobian(q, link, point),
+                reference.point_jacobian(q, link, point),
+                atol=1e-9,
+                err_msg=link,
+            )
+    with pytest.raises(ParameterError, match="link must be a frame"):
+        kinematics.point_jacobian(q, "no_such_link", point)
