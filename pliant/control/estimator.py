@@ -14,8 +14,14 @@ with a deadzone on ``ṗ_m`` so that ``d_filt`` stays well defined at very small
 the hand back and forth, and a plain SMA of that jitter can flip or swing perpendicular to the
 true path. The **displacement gate** holds ``d0`` until the hand has really moved
 (``min_displacement_m`` of net displacement since reset); the **reversal gate** rejects an
-estimate that turns more than ``max_turn_rad`` away from the held direction in one step. The
-output is always a unit vector: the new estimate or, exactly, the previously held one.
+estimate that turns more than ``max_turn_rad`` away from the held direction in one step; the
+**retreat gate** rejects an estimate that points back towards where the hand started (a negative
+component along the net displacement since reset). A one-DoF mechanism driven open moves away
+from its closed pose: on a circle the tangent makes half the swept angle with the chord, so it
+keeps a positive component along it up to a half-turn, far beyond any goal here. A hand that
+moves back is being dragged by the mechanism (a lid's weight, a closing spring) while the robot
+cannot follow, and a plain SMA would follow it round and drive the mechanism shut. The output is
+always a unit vector: the new estimate or, exactly, the previously held one.
 """
 
 from __future__ import annotations
@@ -204,6 +210,12 @@ class DirectionEstimatorParams:
             requires d0 in the right hemisphere, Sec. II-B). The gate acts per step: the SMA
             turns a real direction by far less than this per step, even on a tight door arc, so
             a gradual turn is always followed; only an abrupt flip is rejected.
+        reject_retreat: reject (and hold the previous direction) an estimate ``u`` with
+            ``u · Δp < 0``, ``Δp`` the net displacement since reset (module docstring): the
+            hand moving back towards where it started is the mechanism dragging it, not the
+            way open. Acts once the displacement gate is open (``Δp`` of at least
+            ``min_displacement_m``; with 0 the first estimates pass while ``Δp`` is too small
+            to judge).
         nominal_dt_s: expected control period [s], > 0; sizes the SMA buffer only.
     """
 
@@ -214,6 +226,7 @@ class DirectionEstimatorParams:
     min_displacement_m: float = 0.005
     reject_reversal: bool = True
     max_turn_rad: float = math.pi / 2
+    reject_retreat: bool = True
     nominal_dt_s: float = 1e-3
     cos_max_turn: float = field(init=False, repr=False)
 
@@ -228,6 +241,7 @@ class DirectionEstimatorParams:
             checks.non_negative("min_displacement_m", self.min_displacement_m),
         )
         checks.flag("reject_reversal", self.reject_reversal)
+        checks.flag("reject_retreat", self.reject_retreat)
         set_(self, "max_turn_rad", checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
 
@@ -237,7 +251,7 @@ class DirectionEstimatorParams:
     ) -> DirectionEstimatorParams:
         """The estimator of the paper: SMA, deadzone and normalisation only (Sec. II-C, III-B).
 
-        No displacement gate, no reversal gate; ``d`` is updated whenever ``ṗ_filt`` is
+        No displacement, reversal or retreat gate; ``d`` is updated whenever ``ṗ_filt`` is
         non-zero (above :data:`PAPER_MIN_SPEED_M_S`).
         """
         return cls(
@@ -247,6 +261,7 @@ class DirectionEstimatorParams:
             min_speed_m_s=PAPER_MIN_SPEED_M_S,
             min_displacement_m=0.0,
             reject_reversal=False,
+            reject_retreat=False,
         )
 
     @classmethod
@@ -293,8 +308,9 @@ class DirectionEstimator:
     Per step: the measured velocity ``ṗ_m`` is integrated into the net displacement; set to
     zero if ``|ṗ_m| < deadzone_m_s``; averaged by the SMA into ``ṗ_filt``. If the displacement
     gate is open and ``|ṗ_filt| >= min_speed_m_s``, ``u = ṗ_filt / |ṗ_filt|`` becomes the new
-    direction unless the reversal gate rejects it; otherwise the held direction is returned
-    (the same array object). Inputs must be finite: the supervisor screens them upstream.
+    direction unless the reversal or the retreat gate rejects it; otherwise the held direction
+    is returned (the same array object). Inputs must be finite: the supervisor screens them
+    upstream.
 
     State: the SMA window, the net displacement, the held direction and whether it is trusted.
     """
@@ -308,6 +324,7 @@ class DirectionEstimator:
         self._min_speed_sq = params.min_speed_m_s**2
         self._min_disp_sq = params.min_displacement_m**2
         self._reject = params.reject_reversal
+        self._reject_retreat = params.reject_retreat
         # Round-off margin: an estimate exactly max_turn_rad away (e.g. perpendicular) passes.
         self._min_dot = params.cos_max_turn - 1e-12
         self.reset()
@@ -373,7 +390,9 @@ class DirectionEstimator:
                 inv = 1.0 / math.sqrt(speed_sq)
                 ux, uy, uz = fx * inv, fy * inv, fz * inv  # d_filt of Sec. II-C
                 hx, hy, hz = self._held
-                if not self._reject or ux * hx + uy * hy + uz * hz >= self._min_dot:
+                turn_ok = not self._reject or ux * hx + uy * hy + uz * hz >= self._min_dot
+                retreat = self._reject_retreat and ux * disp[0] + uy * disp[1] + uz * disp[2] < 0.0
+                if turn_ok and not retreat:
                     direction = np.array((ux, uy, uz))
                     direction.setflags(write=False)
                     self._direction = direction

@@ -332,6 +332,28 @@ def test_reversal_gate_rejects_a_flip() -> None:
     np.testing.assert_allclose(paper[-1].direction, -d0)
 
 
+def test_retreat_gate_holds_against_a_mechanism_that_drags_the_hand_back() -> None:
+    # 10 mm forward, then the hand is dragged round and back (a lid's weight, the robot unable
+    # to follow): each step turns the SMA far less than the reversal gate's π/2, so only the
+    # retreat gate tells it apart from a path that curves.
+    d0 = np.array([1.0, 0.0, 0.0])
+    forward = np.tile([0.02, 0.0, 0.0], (500, 1))
+    phi = np.linspace(0.0, math.pi, 1000)
+    turn = 0.02 * np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
+    back = np.tile([-0.02, 0.0, 0.0], (500, 1))
+    velocities = np.concatenate([forward, turn, back])
+    gated = DirectionEstimator(DirectionEstimatorParams(0.2, d0))
+    outs = [gated.step(DT, v) for v in velocities]
+    displacement = np.cumsum(velocities, axis=0) * DT
+    for out, moved in zip(outs[250:], displacement[250:], strict=True):
+        assert float(out.direction @ moved) >= -1e-12  # never back towards the start
+    assert outs[-1].trusted
+    assert outs[-1].v_filtered[0] < 0.0  # the SMA did turn back
+    assert outs[-1].direction[1] > 0.5  # held where the path still led away
+    follows = DirectionEstimatorParams(0.2, d0, reject_retreat=False)
+    np.testing.assert_allclose(run_estimator(follows, velocities)[-1].direction, -d0, atol=1e-9)
+
+
 def test_max_turn_rejects_a_jump_after_standstill() -> None:
     d0 = np.array([1.0, 0.0, 0.0])
     jump = np.array([0.5, math.sqrt(0.75), 0.0])  # 60° from d0
@@ -375,9 +397,11 @@ def test_named_constructors() -> None:
     assert paper.min_speed_m_s == PAPER_MIN_SPEED_M_S
     assert paper.min_displacement_m == 0.0
     assert not paper.reject_reversal
+    assert not paper.reject_retreat
     robust = DirectionEstimatorParams.robust(0.4, (1.0, 0.0, 0.0))
     assert robust.min_displacement_m == 0.005
     assert robust.reject_reversal
+    assert robust.reject_retreat
     assert robust.max_turn_rad == pytest.approx(math.pi / 2)
     assert robust.deadzone_m_s == 0.002
     assert robust.min_speed_m_s == 0.002
@@ -395,6 +419,7 @@ def test_named_constructors() -> None:
         ("min_displacement_m", -0.001),
         ("min_displacement_m", math.nan),
         ("reject_reversal", "yes"),
+        ("reject_retreat", 1),
         ("max_turn_rad", 0.0),
         ("max_turn_rad", 3.5),
         ("nominal_dt_s", 0.0),
