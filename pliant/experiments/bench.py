@@ -29,6 +29,7 @@ from matplotlib.figure import Figure
 
 from pliant.errors import ParameterError
 from pliant.experiments import journal
+from pliant.experiments.conditions import FORCE_LIMIT_N, beyond_force_limit, failure_conditions
 from pliant.experiments.methods import METHODS, method
 from pliant.experiments.runner import Job, Plan, run_trials
 from pliant.experiments.statistics import median_or_none, metric_values, number, outcome_counts
@@ -170,23 +171,6 @@ def read_bench(
     return plan, records
 
 
-def failure_conditions(spec: Mapping[str, Any]) -> dict[str, Any]:
-    """What made a trial hard, from its described spec (``TrialSpec.describe()``).
-
-    ``breakaway_force_n`` (None without a latch, or one of 0 N), ``d0_error_deg``, and
-    ``breakaway_push_n``: the force along d0 that breaks the latch away, ``F / cos θ`` — while
-    the latch holds, the attractor pushes along d0 and only the component along the path
-    counts (None without a latch). Above the supervisor's force limit, no method that pushes
-    along d0 until the mechanism moves can open the trial within that limit.
-    """
-    latch = spec["mechanism"].get("latch")
-    force = float(latch["breakaway_force_n"]) if latch else 0.0
-    force = force if force > 0.0 else None  # a break-away of 0 N is no latch
-    error = float(spec["d0_error_deg"])
-    push = None if force is None else force / max(np.cos(np.radians(error)), 1e-9)
-    return {"breakaway_force_n": force, "d0_error_deg": error, "breakaway_push_n": push}
-
-
 def projection_effect(records: Mapping[str, list[dict[str, Any]]]) -> dict[str, Any] | None:
     """Eq. (3) on the same trials: median persistent f⊥ with and without projection.
 
@@ -241,7 +225,8 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     Returns:
         ``{"suite": ..., "methods": {method: {stats..., "families": {family: stats}}},
         "projection": projection_effect(...), "failures": [{"method", "trial", "outcome",
-        "reason", **failure_conditions}]}``.
+        "reason", **failure_conditions}], "beyond_force_limit": {family: ...}}``
+        (:func:`pliant.experiments.conditions.beyond_force_limit`).
     """
     out = Path(out_dir)
     plan, records = read_bench(out)
@@ -253,6 +238,7 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
         "methods": {},
         "projection": projection_effect(records),
         "redraws": redraw_shares(plan.get("redraws", {}), trials),
+        "beyond_force_limit": beyond_force_limit(records),
         "failures": [],
     }
     for name, chosen in records.items():
@@ -359,6 +345,17 @@ def markdown(summary: Mapping[str, Any]) -> str:
                 f"| {family} | {entry['redrawn']}/{entry['trials']} ({entry['share']:.0%}) "
                 f"| {refused or '–'} |\n"
             )
+    beyond = summary.get("beyond_force_limit")
+    if beyond and any(entry["beyond"] for entry in beyond.values()):
+        text += (
+            f"\nTrials that need more than the force limit ({FORCE_LIMIT_N:.0f} N) along d0 to "
+            "start (latch, weight and spring over cos of the d0 error; "
+            "docs/benchmark.md):\n\n| family | beyond the limit | opened of those |\n"
+            "|---|---|---|\n"
+        )
+        for family, entry in beyond.items():
+            opened = ", ".join(f"{m} {n}" for m, n in entry["opened"].items())
+            text += f"| {family} | {entry['beyond']}/{entry['trials']} | {opened or '–'} |\n"
     projection = summary.get("projection")
     if projection and projection["trials"]:
         text += (
@@ -388,12 +385,12 @@ def markdown(summary: Mapping[str, Any]) -> str:
 
 def _conditions(failure: Mapping[str, Any]) -> str:
     text = f"d0 {failure['d0_error_deg']:.0f}° off"
-    if failure["breakaway_force_n"] is None:
-        return text + ", no latch"
-    return (
-        text + f", latch {failure['breakaway_force_n']:.0f} N "
-        f"(≈ {failure['breakaway_push_n']:.0f} N along d0)"
-    )
+    latch = failure["breakaway_force_n"]
+    text += ", no latch" if latch is None else f", latch {latch:.0f} N"
+    push = failure["start_push_n"]
+    if push is None:
+        return text + ", opens by itself"
+    return text + f"; ≈ {push:.0f} N along d0 to start"
 
 
 # ------------------------------------------------------------------------------- plots

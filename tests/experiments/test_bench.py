@@ -20,7 +20,6 @@ from pliant.experiments.bench import (
     SUMMARY_JSON,
     SUMMARY_MD,
     bench_jobs,
-    failure_conditions,
     markdown,
     method_names,
     projection_effect,
@@ -132,7 +131,10 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
         "breakaway_force_n",
         "d0_error_deg",
         "breakaway_push_n",
+        "start_force_n",
+        "start_push_n",
     }
+    assert set(summary["beyond_force_limit"]) == {"drawer", "door_left"}
 
     text = (tmp_path / SUMMARY_MD).read_text()
     assert text == markdown(summary)
@@ -141,17 +143,6 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
     assert f"{methods[0]}/drawer-0099: error (PlacementError" in text
     for png in (SUCCESS_PNG, F_PERP_PNG):
         assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
-def test_failure_conditions_give_the_push_along_d0_that_breaks_the_latch() -> None:
-    spec = {"mechanism": {"latch": {"breakaway_force_n": 40.0, "zone": 0.03}}, "d0_error_deg": 60}
-    conditions = failure_conditions(spec)
-    assert conditions["breakaway_force_n"] == 40.0 and conditions["d0_error_deg"] == 60.0
-    assert conditions["breakaway_push_n"] == pytest.approx(80.0)  # 40 N / cos 60°
-    free = failure_conditions({"mechanism": {"latch": None}, "d0_error_deg": 10.0})
-    assert free["breakaway_force_n"] is None and free["breakaway_push_n"] is None
-    spec["mechanism"]["latch"]["breakaway_force_n"] = 0.0  # how the suites draw "no latch"
-    assert failure_conditions(spec)["breakaway_push_n"] is None
 
 
 def _record(trial: str, outcome: str, persistent: float | None) -> dict:

@@ -38,7 +38,7 @@ from pliant.sim.mechanisms.presets import (
 )
 from pliant.sim.mechanisms.schema import describe_mechanism, load_mechanism, mechanism_from_dict
 from pliant.sim.mechanisms.spec import PANEL_M, Latch, Mechanism, Prismatic, Revolute, goal
-from pliant.sim.mechanisms.state import MechanismState, mechanism_state
+from pliant.sim.mechanisms.state import MechanismState, mechanism_state, start_force_n
 
 __all__ = [
     "ARMATURE",
@@ -64,5 +64,6 @@ __all__ = [
     "mechanism_from_dict",
     "mechanism_state",
     "microwave_door",
+    "start_force_n",
     "translated",
 ]

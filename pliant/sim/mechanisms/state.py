@@ -7,7 +7,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from pliant.sim.mechanisms.builder import MechanismNames
+from pliant.sim.mechanisms.builder import MechanismNames, add_mechanism
+from pliant.sim.mechanisms.spec import Mechanism, latched_friction
 
 
 class MechanismState(NamedTuple):
@@ -47,3 +48,26 @@ def mechanism_state(
         t_world_handle=column / scale,
         arc_length_m=q * scale,
     )
+
+
+def start_force_n(mech: Mechanism) -> float:
+    """The force along the handle's path that starts the mechanism from closed and at rest [N].
+
+    The latch's hold (or the joint's dry friction, if larger) plus what the weight of the
+    moving part and the closing spring push it shut with at the handle, less what they push it
+    open with (an oven door's leaf past its balance); ≤ 0: it opens by itself once nothing holds
+    it. Computed on the mechanism alone in MuJoCo (gravity and spring at q = 0, the handle's
+    lever from the joint's column of the handle Jacobian). Pushing along a direction θ off the
+    path, a controller needs about this / cos θ before anything moves.
+    """
+    spec = mujoco.MjSpec()
+    names = add_mechanism(spec, mech)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    dof = int(model.joint(names.joint).dofadr[0])
+    jacp = np.zeros((3, model.nv))  # (3, nv)
+    mujoco.mj_jacSite(model, data, jacp, None, model.site(names.handle_site).id)
+    lever = float(np.linalg.norm(jacp[:, dof]))  # 1 for a slide, the radius for a hinge
+    opening = float(data.qfrc_passive[dof] - data.qfrc_bias[dof])  # towards opening, at rest
+    return (latched_friction(mech) - opening) / lever

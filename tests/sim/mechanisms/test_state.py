@@ -1,17 +1,23 @@
 """Tests of pliant.sim.mechanisms.state.
 
 mechanism_state: handle paths are circles about the hinge and lines along the slide.
+start_force_n: latch or friction, weight and spring at closed, as a force at the handle.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
 from hypothesis import given
 
+from pliant.experiments.families import HorizontalHingeFamily
 from pliant.sim.mechanisms import (
     Prismatic,
     Revolute,
+    drawer,
+    start_force_n,
 )
 from tests.sim.mechanisms.helpers import (
     AXES,
@@ -85,3 +91,39 @@ def test_prismatic_handle_path_is_a_line_along_the_axis(mech: Prismatic) -> None
         assert state.arc_length_m == pytest.approx(q)
         np.testing.assert_allclose(R[:, 0], -mech.axis, atol=1e-9)
         np.testing.assert_allclose(R[:, 2], mech.handle_bar_axis, atol=1e-9)
+
+
+# --- start_force_n ---------------------------------------------------------------------------
+
+
+def test_start_force_of_a_latched_drawer_is_its_break_away() -> None:
+    assert start_force_n(drawer(20.0)) == pytest.approx(20.0, abs=1e-9)  # level: no weight
+
+
+def test_start_force_adds_a_preloaded_spring_to_the_friction() -> None:
+    mech = dataclasses.replace(
+        drawer(0.0), friction_n=1.5, closing_spring_n_m=10.0, closing_spring_preload_n=5.0
+    )
+    assert start_force_n(mech) == pytest.approx(6.5, abs=1e-9)
+
+
+def test_start_force_of_a_lid_adds_its_weight_at_the_lip() -> None:
+    lid = HorizontalHingeFamily("lid", kind="lid").draw(np.random.default_rng(3))
+    width = lid.leaf_size_m[1]
+    weight = lid.mass_kg * 9.81 * (width / 2.0) / lid.handle_radius_m  # level leaf
+    hold = max(lid.friction_nm, lid.latch.breakaway_force_n * lid.handle_radius_m)
+    expected = hold / lid.handle_radius_m + weight
+    assert start_force_n(lid) == pytest.approx(expected, rel=0.02)
+
+
+def test_start_force_of_an_oven_door_adds_little_of_its_weight() -> None:
+    # At closed the leaf's centre is at most half its thickness behind the axis (the axis is on
+    # the face or up to mid-leaf): its weight leans it on the stop by that lever only, and it
+    # falls open a few degrees later.
+    door = HorizontalHingeFamily("door_bottom", kind="bottom", spring_probability=0.0).draw(
+        np.random.default_rng(5)
+    )
+    r = door.handle_radius_m
+    hold = max(door.friction_nm, door.latch.breakaway_force_n * r) / r
+    lean = door.mass_kg * 9.81 * (door.leaf_size_m[0] / 2.0 - door.hinge_offset_m) / r
+    assert start_force_n(door) == pytest.approx(hold + lean, rel=0.02)
