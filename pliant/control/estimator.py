@@ -20,8 +20,13 @@ component along the net displacement since reset). A one-DoF mechanism driven op
 from its closed pose: on a circle the tangent makes half the swept angle with the chord, so it
 keeps a positive component along it up to a half-turn, far beyond any goal here. A hand that
 moves back is being dragged by the mechanism (a lid's weight, a closing spring) while the robot
-cannot follow, and a plain SMA would follow it round and drive the mechanism shut. The output is
-always a unit vector: the new estimate or, exactly, the previously held one.
+cannot follow, and a plain SMA would follow it round and drive the mechanism shut. An optional
+**turn-rate limit** lets a trusted estimate turn by at most ``max_turn_rate_rad_s · dt`` per step
+(towards the new estimate, on the great circle): a handle's path turns slowly (``v_d / r``), but
+when eq. (3) drops the stiffness across a new estimate the force that a held latch had built
+across it pushes the hand sideways for a moment, and an unlimited SMA follows that release. The
+output is always a unit vector: the new estimate, the held one exactly, or one turned towards
+the new estimate from the held one.
 """
 
 from __future__ import annotations
@@ -216,6 +221,8 @@ class DirectionEstimatorParams:
             way open. Acts once the displacement gate is open (``Δp`` of at least
             ``min_displacement_m``; with 0 the first estimates pass while ``Δp`` is too small
             to judge).
+        max_turn_rate_rad_s: the fastest a trusted estimate may turn [rad/s], > 0 (``inf``, the
+            default: no limit). The first estimate that replaces d0 is not limited.
         nominal_dt_s: expected control period [s], > 0; sizes the SMA buffer only.
     """
 
@@ -227,6 +234,7 @@ class DirectionEstimatorParams:
     reject_reversal: bool = True
     max_turn_rad: float = math.pi / 2
     reject_retreat: bool = True
+    max_turn_rate_rad_s: float = math.inf
     nominal_dt_s: float = 1e-3
     cos_max_turn: float = field(init=False, repr=False)
 
@@ -242,6 +250,9 @@ class DirectionEstimatorParams:
         )
         checks.flag("reject_reversal", self.reject_reversal)
         checks.flag("reject_retreat", self.reject_retreat)
+        rate = self.max_turn_rate_rad_s
+        if not (isinstance(rate, (int, float)) and rate == math.inf):  # inf: no limit
+            set_(self, "max_turn_rate_rad_s", checks.positive("max_turn_rate_rad_s", rate))
         set_(self, "max_turn_rad", checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
 
@@ -325,6 +336,7 @@ class DirectionEstimator:
         self._min_disp_sq = params.min_displacement_m**2
         self._reject = params.reject_reversal
         self._reject_retreat = params.reject_retreat
+        self._turn_rate = params.max_turn_rate_rad_s
         # Round-off margin: an estimate exactly max_turn_rad away (e.g. perpendicular) passes.
         self._min_dot = params.cos_max_turn - 1e-12
         self.reset()
@@ -393,9 +405,33 @@ class DirectionEstimator:
                 turn_ok = not self._reject or ux * hx + uy * hy + uz * hz >= self._min_dot
                 retreat = self._reject_retreat and ux * disp[0] + uy * disp[1] + uz * disp[2] < 0.0
                 if turn_ok and not retreat:
+                    if self._trusted and self._turn_rate < math.inf:
+                        ux, uy, uz = _turned_towards(self._held, (ux, uy, uz), self._turn_rate * dt)
                     direction = np.array((ux, uy, uz))
                     direction.setflags(write=False)
                     self._direction = direction
                     self._held = (ux, uy, uz)
                     self._trusted = True
         return DirectionEstimate(self._direction, v_filtered, self._trusted)
+
+
+def _turned_towards(
+    held: tuple[float, float, float], new: tuple[float, float, float], max_angle_rad: float
+) -> tuple[float, float, float]:
+    """The unit ``new``, or ``held`` turned by ``max_angle_rad`` towards it when it is farther.
+
+    Both unit vectors; the turn is on the great circle through them (``new`` exactly opposite to
+    ``held`` has no such circle: ``held`` is returned).
+    """
+    hx, hy, hz = held
+    ux, uy, uz = new
+    c = ux * hx + uy * hy + uz * hz
+    cos_max = math.cos(max_angle_rad) if max_angle_rad < math.pi else -1.0
+    if c >= cos_max:
+        return new
+    wx, wy, wz = ux - c * hx, uy - c * hy, uz - c * hz  # the part of new across held
+    norm = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if norm < 1e-12:
+        return held
+    ca, sa = cos_max, math.sin(max_angle_rad) / norm
+    return (ca * hx + sa * wx, ca * hy + sa * wy, ca * hz + sa * wz)

@@ -29,6 +29,12 @@ ESTIMATOR_MIN_DISPLACEMENT_M = 0.01
 """Net hand displacement before the gated estimator trusts the measurement [m]: above the
 ~5 mm a compliant hand gives against a stuck 20 N latch, plus encoder noise."""
 
+ESTIMATOR_MAX_TURN_RATE_RAD_S = 1.0
+"""The fastest the gated estimate turns once trusted [rad/s]: five times the fastest turn of a
+handle's path in the suites (v_d = 0.05 m/s on a 0.25 m radius: 0.2 rad/s), yet slow enough
+that the hand's sideways give when eq. (3) drops the stiffness across a new estimate (tenths of
+a second) cannot swing it (docs/controller.md §2)."""
+
 
 @dataclass(frozen=True)
 class Method:
@@ -53,6 +59,7 @@ def _gated(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
         d0,
         min_speed_m_s=ESTIMATOR_MIN_SPEED_FRACTION * v_d,
         min_displacement_m=ESTIMATOR_MIN_DISPLACEMENT_M,
+        max_turn_rate_rad_s=ESTIMATOR_MAX_TURN_RATE_RAD_S,
     )
 
 

@@ -354,6 +354,26 @@ def test_retreat_gate_holds_against_a_mechanism_that_drags_the_hand_back() -> No
     np.testing.assert_allclose(run_estimator(follows, velocities)[-1].direction, -d0, atol=1e-9)
 
 
+def test_turn_rate_limit_turns_a_trusted_estimate_at_most_rate_dt_per_step() -> None:
+    d0 = np.array([1.0, 0.0, 0.0])
+    along_y = np.array([0.0, 1.0, 0.0])
+    params = DirectionEstimatorParams(0.05, d0, min_displacement_m=0.0, max_turn_rate_rad_s=2.0)
+    est = DirectionEstimator(params)
+    first = est.step(DT, 0.02 * np.array([math.sqrt(0.5), math.sqrt(0.5), 0.0]))
+    np.testing.assert_allclose(first.direction, [math.sqrt(0.5), math.sqrt(0.5), 0.0])  # free
+    previous = first.direction
+    for _ in range(500):  # the SMA swings to +y within its 50 ms window; d follows at 2 rad/s
+        out = est.step(DT, 0.02 * along_y)
+        turn = math.acos(min(1.0, float(out.direction @ previous)))
+        assert turn <= 2.0 * DT + 1e-9
+        assert float(out.direction @ out.direction) == pytest.approx(1.0, abs=1e-12)
+        assert abs(out.direction[2]) < 1e-12  # on the great circle of the two
+        previous = out.direction
+    assert float(out.direction @ along_y) == pytest.approx(1.0, abs=1e-12)  # 45° by 0.4 s
+    unlimited = DirectionEstimatorParams(0.05, d0, min_displacement_m=0.0)
+    assert unlimited.max_turn_rate_rad_s == math.inf
+
+
 def test_max_turn_rejects_a_jump_after_standstill() -> None:
     d0 = np.array([1.0, 0.0, 0.0])
     jump = np.array([0.5, math.sqrt(0.75), 0.0])  # 60° from d0
@@ -420,6 +440,9 @@ def test_named_constructors() -> None:
         ("min_displacement_m", math.nan),
         ("reject_reversal", "yes"),
         ("reject_retreat", 1),
+        ("max_turn_rate_rad_s", 0.0),
+        ("max_turn_rate_rad_s", -math.inf),
+        ("max_turn_rate_rad_s", math.nan),
         ("max_turn_rad", 0.0),
         ("max_turn_rad", 3.5),
         ("nominal_dt_s", 0.0),

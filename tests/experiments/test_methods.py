@@ -15,6 +15,7 @@ from pliant.control.estimator import PAPER_MIN_SPEED_M_S, DirectionEstimatorPara
 from pliant.control.strategies import ForceAdaptiveDirectionParams
 from pliant.errors import ParameterError
 from pliant.experiments.methods import (
+    ESTIMATOR_MAX_TURN_RATE_RAD_S,
     ESTIMATOR_MIN_DISPLACEMENT_M,
     ESTIMATOR_MIN_SPEED_FRACTION,
     METHODS,
@@ -123,7 +124,8 @@ def test_the_gated_estimator_gates_speed_at_0_4_v_d_and_displacement_at_10_mm(
     assert isinstance(params, DirectionEstimatorParams)
     assert params.min_speed_m_s == pytest.approx(0.4 * v_d)
     assert params.min_displacement_m == 0.01
-    assert params.reject_reversal
+    assert params.reject_reversal and params.reject_retreat
+    assert params.max_turn_rate_rad_s == ESTIMATOR_MAX_TURN_RATE_RAD_S == 1.0
     adaptive = method("adaptive").direction(v_d, 0.5, D0)
     assert isinstance(adaptive, ForceAdaptiveDirectionParams)
     assert adaptive.min_speed_m_s == pytest.approx(0.4 * v_d)  # the same motion gate
