@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 
 from pliant.errors import ParameterError
 from pliant.experiments import journal
-from pliant.experiments.conditions import FORCE_LIMIT_N, beyond_force_limit, failure_conditions
+from pliant.experiments.conditions import FORCE_LIMIT_N, beyond_force_limit, trial_conditions
 from pliant.experiments.methods import METHODS, method
 from pliant.experiments.runner import Job, Plan, run_trials
 from pliant.experiments.statistics import median_or_none, metric_values, number, outcome_counts
@@ -233,12 +233,13 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     trials: list[str] = list(plan.get("trials", []))
     planned_families = [family_of(name) for name in trials]
     families = [family for family in FAMILIES if family in planned_families]
+    conditions = trial_conditions(records)  # one MuJoCo build per trial, not per record
     summary: dict[str, Any] = {
         "suite": plan.get("suite", {}),
         "methods": {},
         "projection": projection_effect(records),
         "redraws": redraw_shares(plan.get("redraws", {}), trials),
-        "beyond_force_limit": beyond_force_limit(records),
+        "beyond_force_limit": beyond_force_limit(records, conditions=conditions),
         "failures": [],
     }
     for name, chosen in records.items():
@@ -257,7 +258,7 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
                 "trial": record["trial"],
                 "outcome": record["result"]["outcome"],
                 "reason": record["result"]["reason"],
-                **failure_conditions(record["spec"]),
+                **conditions[record["trial"]],
             }
             for record in chosen
             if record["result"]["outcome"] != "opened"

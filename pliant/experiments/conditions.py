@@ -48,8 +48,23 @@ def failure_conditions(spec: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def trial_conditions(
+    records: Mapping[str, Sequence[Mapping[str, Any]]],
+) -> dict[str, dict[str, Any]]:
+    """:func:`failure_conditions` of each trial in ``records`` (per method, its records), once
+    per trial: every method runs the same spec."""
+    conditions: dict[str, dict[str, Any]] = {}
+    for chosen in records.values():
+        for record in chosen:
+            if record["trial"] not in conditions:
+                conditions[record["trial"]] = failure_conditions(record["spec"])
+    return conditions
+
+
 def beyond_force_limit(
-    records: Mapping[str, Sequence[Mapping[str, Any]]], limit_n: float = FORCE_LIMIT_N
+    records: Mapping[str, Sequence[Mapping[str, Any]]],
+    limit_n: float = FORCE_LIMIT_N,
+    conditions: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Per family, the trials whose start needs more than ``limit_n`` along d0.
 
@@ -57,18 +72,21 @@ def beyond_force_limit(
         records: per method, its trial records (``trial``, ``spec``, ``result``); every
             method runs the same specs, so each trial is judged once.
         limit_n: the force limit [N].
+        conditions: :func:`trial_conditions` of ``records`` if already computed, else None.
 
     Returns:
         ``{family: {"trials": n, "beyond": k, "opened": {method: j}}}``: of the family's ``n``
         trials with a record, ``k`` need more than the limit, and method ``j`` of those opened.
     """
+    if conditions is None:
+        conditions = trial_conditions(records)
     beyond: dict[str, bool] = {}
     counts: dict[str, dict[str, Any]] = {}
     for method, chosen in records.items():
         for record in chosen:
             trial = record["trial"]
             if trial not in beyond:
-                push = failure_conditions(record["spec"])["start_push_n"]
+                push = conditions[trial]["start_push_n"]
                 beyond[trial] = push is not None and push > limit_n
                 entry = counts.setdefault(
                     family_of(trial), {"trials": 0, "beyond": 0, "opened": {}}
