@@ -111,6 +111,8 @@ class WholeBodyController:
             )
         self.params = params
         self.kinematics = kinematics
+        # Checked once: isinstance against a runtime Protocol costs microseconds per tick.
+        self._point_kinematics = isinstance(kinematics, PointKinematics)
         self.operator = MechanismOperator(params.operator)
         self.supervisor = Supervisor(params.supervisor)
         self.joint_pd = JointPD(params.joint_pd)
@@ -186,7 +188,7 @@ class WholeBodyController:
             if nb == 3 and base_proximity is not None and len(base_proximity.distance_m):
                 obstacles = base_obstacle_distances(base_proximity, q_ref)
             if arm_proximity is not None and len(arm_proximity.distance_m):
-                if not isinstance(self.kinematics, PointKinematics):
+                if not self._point_kinematics:
                     raise ParameterError(
                         "arm_proximity needs kinematics with point_jacobian (PointKinematics)"
                     )
