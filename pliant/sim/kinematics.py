@@ -10,7 +10,8 @@ torque (:meth:`MujocoKinematics.gravity_torque`) and the controller for the hand
 the same measured ``q``, and one ``mj_kinematics`` serves both. Given collision pairs, it also
 reports their distances and Jacobians (:meth:`MujocoKinematics.distances`, the
 :class:`~pliant.control.kinematics.CollisionKinematics` protocol) from ``mj_geomDistance`` and
-``mj_jac``.
+``mj_jac``, measuring only the pairs whose bounding spheres come that close (most pairs are far
+apart, and a Python call per pair per tick is most of the cost).
 """
 
 from __future__ import annotations
@@ -36,6 +37,46 @@ def contiguous_index(indices: Sequence[int] | np.ndarray) -> slice | np.ndarray:
     if indices == list(range(first, first + len(indices))):
         return slice(first, first + len(indices))
     return np.array(indices, dtype=np.intp)
+
+
+SPHERE_SLACK_M = 1e-3
+"""Slack of the bounding-sphere test of :class:`BoundingSpheres` [m]: far above the tolerance of
+MuJoCo's iterative (GJK) distances (``opt.ccd_tolerance``, 1e-6), so that a pair the test
+leaves out is one ``mj_geomDistance`` would have reported at the query distance."""
+
+
+class BoundingSpheres:
+    """A broad phase for ``mj_geomDistance`` on a fixed list of geom pairs: which pairs'
+    bounding spheres (``geom_rbound``, about ``geom_xpos``) come within a distance.
+
+    A pair left out is farther apart than that distance, so measuring only the pairs
+    :meth:`within` gives is measuring all of them and dropping those at the query distance:
+    one numpy pass instead of a Python call per pair. A pair with a plane (no bounding
+    sphere) is always given.
+
+    Args:
+        model: the compiled model of the geoms.
+        pairs: (geom a, geom b) ids.
+    """
+
+    def __init__(self, model: mujoco.MjModel, pairs: Sequence[tuple[int, int]]) -> None:
+        ids = np.array(pairs, dtype=np.intp).reshape(-1, 2)
+        self._first = ids[:, 0].copy()
+        self._second = ids[:, 1].copy()
+        plane = (model.geom_type[ids] == mujoco.mjtGeom.mjGEOM_PLANE).any(axis=1)
+        self._reach = np.where(plane, np.inf, model.geom_rbound[ids].sum(axis=1))  # (P,) [m]
+        self._distance_m = math.nan  # the last query distance, and its squared limits (P,)
+        self._limit_sq = self._reach
+
+    def within(self, data: mujoco.MjData, distance_m: float) -> list[int]:
+        """The indices of the pairs whose bounding spheres in ``data`` (after its kinematics)
+        come within ``distance_m`` [m] (plus :data:`SPHERE_SLACK_M`), ascending."""
+        if distance_m != self._distance_m:
+            self._distance_m = distance_m
+            self._limit_sq = np.square(self._reach + (distance_m + SPHERE_SLACK_M))
+        centres = data.geom_xpos
+        apart = centres.take(self._first, axis=0) - centres.take(self._second, axis=0)
+        return (np.einsum("ij,ij->i", apart, apart) < self._limit_sq).nonzero()[0].tolist()
 
 
 class MujocoKinematics:
@@ -98,6 +139,7 @@ class MujocoKinematics:
                 )
             pairs.append((*ids, *(int(model.geom_bodyid[i]) for i in ids)))
         self._pairs = tuple(pairs)  # (geom a, geom b, body a, body b)
+        self._broad_phase = BoundingSpheres(model, [pair[:2] for pair in pairs])
         self._pair_names = tuple(tuple(pair) for pair in collision_pairs)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points (a, then b)
         self._jac_a = np.empty((3, model.nv))  # mj_jac outputs
@@ -158,13 +200,15 @@ class MujocoKinematics:
         ``nᵀ (J_p(b) − J_p(a))`` at the two nearest points, ``n`` the unit vector from the
         nearest point of a to that of b (reversed in penetration, where MuJoCo's segment
         points the other way), so that ``ḋ = J q̇``. Shares the kinematics of :meth:`evaluate`
-        at the same ``q``.
+        at the same ``q``. Only the pairs whose bounding spheres come that close are measured
+        (:class:`BoundingSpheres`).
         """
         self.evaluate(q)
         model, data, fromto = self._model, self._data, self._fromto
         jac_a, jac_b = self._jac_a, self._jac_b
         found_d, found_J, found_pairs = [], [], []
-        for index, (geom_a, geom_b, body_a, body_b) in enumerate(self._pairs):
+        for index in self._broad_phase.within(data, max_distance_m):
+            geom_a, geom_b, body_a, body_b = self._pairs[index]
             distance = mujoco.mj_geomDistance(model, data, geom_a, geom_b, max_distance_m, fromto)
             if distance >= max_distance_m:
                 continue

@@ -323,6 +323,30 @@ def test_pairs_beyond_the_query_distance_are_left_out(model: mujoco.MjModel) -> 
     assert MujocoKinematics(model).distances(q, 1.0).J.shape == (0, 11)  # no pairs given
 
 
+@pytest.mark.parametrize("cutoff", [0.02, 0.05, 0.12, 0.3])
+def test_the_bounding_sphere_test_leaves_out_only_pairs_beyond_the_cutoff(
+    model: mujoco.MjModel, cutoff: float
+) -> None:
+    """distances() measures only pairs whose bounding spheres come within the cutoff: at many
+    random postures it gives what mj_geomDistance on every pair gives, to the bit."""
+    kinematics = MujocoKinematics(model, collision_pairs=SELF_COLLISION_PAIRS)
+    data, fromto = mujoco.MjData(model), np.empty(6)
+    ids = [(model.geom(a).id, model.geom(b).id) for a, b in SELF_COLLISION_PAIRS]
+    rng = np.random.default_rng(3)
+    measured = 0
+    for _ in range(400):
+        q = _random_q(model, rng)
+        data.qpos[RobotIndices.from_model(model).qpos_adr] = q
+        mujoco.mj_kinematics(model, data)
+        every = [mujoco.mj_geomDistance(model, data, a, b, cutoff, fromto) for a, b in ids]
+        expected = tuple(p for p, d in zip(SELF_COLLISION_PAIRS, every, strict=True) if d < cutoff)
+        found = kinematics.distances(q, cutoff)
+        assert found.pairs == expected
+        np.testing.assert_array_equal(found.distance_m, [d for d in every if d < cutoff])
+        measured += len(found.pairs)
+    assert measured > 0
+
+
 def test_distances_satisfy_the_collision_protocol(model: mujoco.MjModel) -> None:
     assert isinstance(
         MujocoKinematics(model, collision_pairs=SELF_COLLISION_PAIRS), CollisionKinematics
