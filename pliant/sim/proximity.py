@@ -5,18 +5,23 @@ For the base, the nearest points between the chassis and torso outline and each 
 geom, and the nearest furniture point to each footprint point of that outline
 (:class:`pliant.control.limits.BaseProximity`); for the arm, between upper arm, elbow, forearm
 and wrist and each static furniture geom (:class:`pliant.control.limits.ArmProximity`). Both are
-scanned every :data:`PROXIMITY_PERIOD_S` and held in between. They are what the controller's
-obstacle damper reads (``docs/controller.md`` §5); the controller never sees the model.
+scanned every :data:`PROXIMITY_PERIOD_S` and held in between, measuring only the pairs whose
+bounding spheres come within range (:class:`pliant.sim.kinematics.BoundingSpheres`). They are
+what the controller's obstacle damper reads (``docs/controller.md`` §5); the controller never
+sees the model.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+from operator import itemgetter
 
 import mujoco
 import numpy as np
 
 from pliant.control.limits import ArmProximity, BaseProximity
+from pliant.sim.kinematics import BoundingSpheres
 from pliant.sim.mechanisms import MechanismNames
 from pliant.sim.robot import N_BASE
 
@@ -58,12 +63,18 @@ class ProximitySensor:
     def __init__(self, model: mujoco.MjModel, names: MechanismNames) -> None:
         self.model = model
         self.names = names
-        self._outline = tuple(model.geom(name).id for name in PROXIMITY_OUTLINE)
-        self._furniture = self._furniture_geoms()
-        self._footprint = tuple(
+        outline = tuple(model.geom(name).id for name in PROXIMITY_OUTLINE)
+        furniture = self._furniture_geoms()
+        footprint = tuple(
             g for g in range(model.ngeom) if model.geom(g).name.startswith(FOOTPRINT_PREFIX)
         )
-        self._arm_pairs = self._arm_furniture_pairs()
+        # (robot geom, furniture geom) pairs, robot geom by robot geom, and their broad phases
+        self._outline_pairs = tuple((g, f) for g in outline for f in furniture)
+        self._footprint_pairs = tuple((g, f) for g in footprint for f in furniture)
+        self._arm_pairs = self._arm_furniture_pairs()  # (arm geom, its body's name, furniture)
+        self._outline_near = BoundingSpheres(model, self._outline_pairs)
+        self._footprint_near = BoundingSpheres(model, self._footprint_pairs)
+        self._arm_near = BoundingSpheres(model, [(g, f) for g, _, f in self._arm_pairs])
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points
         self._last: tuple[BaseProximity, ArmProximity] | None = None  # held between scans
         self._next_scan_s = 0.0
@@ -87,8 +98,9 @@ class ProximitySensor:
             self._last = (self._base_proximity(), self._arm_proximity())
         return self._last
 
-    def _arm_furniture_pairs(self) -> tuple[tuple[int, str, tuple[int, ...]], ...]:
-        """(arm geom, its body's name, the static furniture geoms it watches)."""
+    def _arm_furniture_pairs(self) -> tuple[tuple[int, str, int], ...]:
+        """(arm geom, its body's name, a static furniture geom it watches), arm geom by arm
+        geom."""
         model = self.model
         static = model.body(self.names.static_body).id
         furniture = tuple(
@@ -99,7 +111,8 @@ class ProximitySensor:
         out = []
         for name in ARM_PROXIMITY_LINKS:
             geom = model.geom(name).id
-            out.append((geom, model.body(model.geom_bodyid[geom]).name, furniture))
+            link = model.body(model.geom_bodyid[geom]).name
+            out.extend((geom, link, furniture_geom) for furniture_geom in furniture)
         return tuple(out)
 
     def _furniture_geoms(self) -> tuple[int, ...]:
@@ -120,21 +133,21 @@ class ProximitySensor:
         furniture geom within :data:`ARM_PROXIMITY_RANGE_M` of it, their nearest points."""
         model, data, fromto = self.model, self._data, self._fromto
         distances, links, points, directions = [], [], [], []
-        for geom, link, furniture in self._arm_pairs:
-            for furniture_geom in furniture:
-                distance = mujoco.mj_geomDistance(
-                    model, data, geom, furniture_geom, ARM_PROXIMITY_RANGE_M, fromto
-                )
-                if distance >= ARM_PROXIMITY_RANGE_M:
-                    continue
-                segment = fromto[:3] - fromto[3:]  # from the furniture to the arm
-                length = float(np.sqrt(segment.dot(segment)))
-                if length < 1e-12:
-                    continue
-                distances.append(distance)
-                links.append(link)
-                points.append(fromto[:3].copy())
-                directions.append(segment * (math.copysign(1.0, distance) / length))
+        for index in self._arm_near.within(data, ARM_PROXIMITY_RANGE_M):
+            geom, link, furniture_geom = self._arm_pairs[index]
+            distance = mujoco.mj_geomDistance(
+                model, data, geom, furniture_geom, ARM_PROXIMITY_RANGE_M, fromto
+            )
+            if distance >= ARM_PROXIMITY_RANGE_M:
+                continue
+            segment = fromto[:3] - fromto[3:]  # from the furniture to the arm
+            length = float(np.sqrt(segment.dot(segment)))
+            if length < 1e-12:
+                continue
+            distances.append(distance)
+            links.append(link)
+            points.append(fromto[:3].copy())
+            directions.append(segment * (math.copysign(1.0, distance) / length))
         return ArmProximity(
             np.array(distances, dtype=float),
             tuple(links),
@@ -151,16 +164,19 @@ class ProximitySensor:
         x, y, yaw = self._base_pose
         c, s = math.cos(yaw), math.sin(yaw)
         found = []
-        for outline in self._outline:
-            for furniture_geom in self._furniture:
-                nearest = mujoco.mj_geomDistance(
-                    model, data, outline, furniture_geom, PROXIMITY_RANGE_M, fromto
-                )
-                if nearest < PROXIMITY_RANGE_M:
-                    found.append(self._reading(nearest, fromto.tolist(), x, y, c, s))
-        for point in self._footprint:
+        for index in self._outline_near.within(data, PROXIMITY_RANGE_M):
+            outline, furniture_geom = self._outline_pairs[index]
+            nearest = mujoco.mj_geomDistance(
+                model, data, outline, furniture_geom, PROXIMITY_RANGE_M, fromto
+            )
+            if nearest < PROXIMITY_RANGE_M:
+                found.append(self._reading(nearest, fromto.tolist(), x, y, c, s))
+        near = [
+            self._footprint_pairs[i] for i in self._footprint_near.within(data, PROXIMITY_RANGE_M)
+        ]
+        for point, pairs in itertools.groupby(near, key=itemgetter(0)):
             nearest, points = PROXIMITY_RANGE_M, None
-            for furniture_geom in self._furniture:
+            for _, furniture_geom in pairs:
                 distance = mujoco.mj_geomDistance(
                     model, data, point, furniture_geom, nearest, fromto
                 )
