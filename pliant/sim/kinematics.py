@@ -22,11 +22,13 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from pliant.control import checks
 from pliant.control.kinematics import Distances, HandKinematics
 from pliant.errors import ParameterError
 from pliant.sim.robot import GRASP_SITE, JOINTS
 
 _ONE_DOF = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+_ONES_3 = checks.frozen(np.ones(3))
 
 
 def contiguous_index(indices: Sequence[int] | np.ndarray) -> slice | np.ndarray:
@@ -75,8 +77,10 @@ class BoundingSpheres:
             self._distance_m = distance_m
             self._limit_sq = np.square(self._reach + (distance_m + SPHERE_SLACK_M))
         centres = data.geom_xpos
-        apart = centres.take(self._first, axis=0) - centres.take(self._second, axis=0)
-        return (np.einsum("ij,ij->i", apart, apart) < self._limit_sq).nonzero()[0].tolist()
+        apart = centres.take(self._first, axis=0) - centres.take(self._second, axis=0)  # (P, 3)
+        apart *= apart
+        # squared centre distances as a product with (1, 1, 1): cheaper than einsum or sum()
+        return (apart.dot(_ONES_3) < self._limit_sq).nonzero()[0].tolist()
 
 
 class MujocoKinematics:
