@@ -144,6 +144,10 @@ class MujocoKinematics:
             pairs.append((*ids, *(int(model.geom_bodyid[i]) for i in ids)))
         self._pairs = tuple(pairs)  # (geom a, geom b, body a, body b)
         self._broad_phase = BoundingSpheres(model, [pair[:2] for pair in pairs])
+        # What distances() gives when no pair is near (the usual case): built once, read-only.
+        self._none_near = Distances(
+            checks.frozen(np.zeros(0)), checks.frozen(np.zeros((0, self._n))), ()
+        )
         self._pair_names = tuple(tuple(pair) for pair in collision_pairs)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points (a, then b)
         self._jac_a = np.empty((3, model.nv))  # mj_jac outputs
@@ -227,6 +231,8 @@ class MujocoKinematics:
             found_d.append(distance)
             found_J.append(row if self._all_dofs else row[self._dof_index])
             found_pairs.append(self._pair_names[index])
+        if not found_d:
+            return self._none_near
         return Distances(
             np.array(found_d, dtype=float),
             np.array(found_J, dtype=float).reshape(len(found_d), self._n),
