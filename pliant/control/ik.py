@@ -340,8 +340,9 @@ class WholeBodyIK:
                 raise ParameterError(
                     "distances are required by the collision damper (params.collision)"
                 )
-            rows = self.collision.constraint(distances)
-            repulsion = self.collision.repulsion(distances)
+            if len(distances.distance_m):  # no pair near: neither rows nor repulsion
+                rows = self.collision.constraint(distances)
+                repulsion = self.collision.repulsion(distances)
         if self.obstacles is not None and obstacles is not None and len(obstacles.distance_m):
             rows = merge_constraints(rows, self.obstacles.constraint(obstacles))
             pushed = self.obstacles.repulsion(obstacles)
