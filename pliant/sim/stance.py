@@ -395,6 +395,10 @@ def _candidate(
     return _Candidate(q, "", R_grasp, score, failure)
 
 
+_POSE_DAMPING = checks.frozen(1e-4 * np.eye(6))  # λ² I of pose_hand's damped least squares
+_BASE_ZEROS = checks.frozen(np.zeros(N_BASE))  # pose_hand's pull leaves the base alone
+
+
 def pose_hand(
     kinematics: MujocoKinematics,
     q: np.ndarray,
@@ -432,8 +436,11 @@ def pose_hand(
     q = q.copy()
     for iteration in range(iterations):
         hand = kinematics.evaluate(q)
-        error = np.r_[p_target - hand.p_world_hand, rotation_error(R_target, hand.R_world_hand)]
-        residual = (float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:])))
+        error = np.concatenate(
+            (p_target - hand.p_world_hand, rotation_error(R_target, hand.R_world_hand))
+        )
+        # |x| as sqrt(x·x): what np.linalg.norm computes for a vector, without its overhead
+        residual = (math.sqrt(error[:3].dot(error[:3])), math.sqrt(error[3:].dot(error[3:])))
         if residual[0] < 1e-6 and residual[1] < 1e-5:
             break
         J = hand.J_world * free  # (6, 11), fixed joints zeroed
@@ -444,10 +451,10 @@ def pose_hand(
         gradient = J.T @ error
         J[:, N_BASE:][:, (qa <= lower + 1e-9) & (gradient[N_BASE:] < 0.0)] = 0.0
         J[:, N_BASE:][:, (qa >= upper - 1e-9) & (gradient[N_BASE:] > 0.0)] = 0.0
-        JJt = J @ J.T + 1e-4 * np.eye(6)
+        JJt = J @ J.T + _POSE_DAMPING
         step = J.T @ np.linalg.solve(JJt, error)
         if iteration < iterations // 2:
-            pull = np.r_[np.zeros(N_BASE), arm_goal - qa] * free
+            pull = np.concatenate((_BASE_ZEROS, arm_goal - qa)) * free
             step += 0.05 * (pull - J.T @ np.linalg.solve(JJt, J @ pull))
         if base_line is not None:
             step[:2] = step[0] * base_line
