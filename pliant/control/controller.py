@@ -176,7 +176,8 @@ class WholeBodyController:
         )
         op = self.operator.step(dt, wrench_sensor, R_world_sensor, v_world_hand, hand.p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
-        if state.status.holds_compliant and not self.operator.halted:
+        status = state.status  # RUNNING tested first: cheaper than the property, every tick
+        if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:
             self.operator.halt()
         q_ref = q.copy()
         q_ref[nb:] = pd.q_d  # the limits apply to the integrated reference
