@@ -13,11 +13,13 @@ from pliant.control.limits import (
     arm_obstacle_distances,
     base_obstacle_distances,
 )
-from pliant.sim.kinematics import MujocoKinematics
+from pliant.sim.kinematics import BoundingSpheres, MujocoKinematics
 from pliant.sim.mechanisms import drawer
 from pliant.sim.proximity import (
+    ARM_PROXIMITY_LINKS,
     ARM_PROXIMITY_RANGE_M,
     FOOTPRINT_PREFIX,
+    PROXIMITY_OUTLINE,
     PROXIMITY_PERIOD_S,
     PROXIMITY_RANGE_M,
 )
@@ -183,3 +185,41 @@ def test_arm_proximity_leaves_the_hand_and_the_moving_part_out(drawer_world):
     proximity = _arm_scan(drawer_world, drawer_world.q_start)
     assert len(proximity.distance_m) == 0
     assert proximity.p_world_m.shape == (0, 3) and proximity.direction_world.shape == (0, 3)
+
+
+# ---------------------------------------------------------------------------- broad phase
+
+
+@pytest.mark.parametrize("distance_m", [ARM_PROXIMITY_RANGE_M, PROXIMITY_RANGE_M])
+def test_the_scans_leave_out_only_pairs_out_of_range(drawer_world, distance_m):
+    """The scans measure only the pairs their bounding-sphere test gives: at random base poses
+    and postures near the drawer, no robot geom the sensing watches (outline, footprint
+    points, arm links) comes within range of a furniture geom without the test giving it."""
+    model, data = drawer_world.model, drawer_world.data
+    names = drawer_world.names
+    furniture = [
+        g
+        for g in range(model.ngeom)
+        if model.body(model.geom_bodyid[g]).name in (names.static_body, names.moving_body)
+    ]
+    watched = [model.geom(name).id for name in (*PROXIMITY_OUTLINE, *ARM_PROXIMITY_LINKS)]
+    watched += [g for g in range(model.ngeom) if model.geom(g).name.startswith(FOOTPRINT_PREFIX)]
+    pairs = [(a, b) for a in watched for b in furniture]
+    spheres = BoundingSpheres(model, pairs)
+    rng = np.random.default_rng(5)
+    fromto = np.empty(6)
+    given = in_range = 0
+    for _ in range(200):
+        q = drawer_world.q_start.copy()
+        q[:N_BASE] += rng.uniform([-0.3, -0.3, -0.5], [0.3, 0.3, 0.5])
+        q[N_BASE:] += rng.uniform(-0.3, 0.3, q.size - N_BASE)
+        data.qpos[drawer_world.robot.qpos_adr] = q
+        mujoco.mj_kinematics(model, data)
+        near = set(spheres.within(data, distance_m))
+        for index, (a, b) in enumerate(pairs):
+            if mujoco.mj_geomDistance(model, data, a, b, distance_m, fromto) < distance_m:
+                assert index in near, (model.geom(a).name, model.geom(b).name)
+                in_range += 1
+        given += len(near)
+    drawer_world.reset()
+    assert 0 < in_range <= given < 200 * len(pairs)
