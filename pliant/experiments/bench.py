@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from pliant import files
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.conditions import FORCE_LIMIT_N, beyond_force_limit, trial_conditions
@@ -399,14 +400,8 @@ def _conditions(failure: Mapping[str, Any]) -> str:
 
 def _save(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as a PNG at ``path`` atomically (temporary name, then rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with files.atomic(path) as partial:
         fig.savefig(partial, format="png", dpi=DPI)
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
     return path
 
 

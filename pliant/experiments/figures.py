@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -27,6 +26,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from pliant import files
 from pliant.experiments.trial import CONVERGED_DEG, TrialResult, TrialSpec, run_trial
 from pliant.sim.mechanisms import cupboard_door, drawer
 
@@ -225,19 +225,15 @@ def _mark_breakaway(ax: Axes, result: TrialResult, label: bool) -> None:
 
 def _save(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as a PNG at ``path`` atomically (temporary name, then rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.partial")
-    fig.savefig(partial, format="png", dpi=DPI)
-    os.replace(partial, path)
+    with files.atomic(path) as partial:
+        fig.savefig(partial, format="png", dpi=DPI)
     return path
 
 
 def _write_json(numbers: dict[str, Any], path: Path) -> Path:
     """Write ``numbers`` as indented JSON at ``path`` atomically."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.partial")
-    partial.write_text(json.dumps(numbers, indent=2) + "\n")
-    os.replace(partial, path)
+    with files.atomic(path) as partial:
+        partial.write_text(json.dumps(numbers, indent=2) + "\n", encoding="utf-8")
     return path
 
 

@@ -12,9 +12,10 @@ A protocol run directory (``pliant reproduce``) lays it out as::
     out_dir/trials/<name>.json     one record per finished trial, <name> = <device>-<index>
     out_dir/trials/<name>.npz      its time series
 
-Every file is written atomically (a temporary file in the same directory, then
-``os.replace``), so an interrupted run leaves only whole records: a record on disk is a trial
-that finished. Non-finite floats are stored as ``null`` so that the files are strict JSON.
+Every file is written atomically (:func:`pliant.files.atomic`: a temporary file of its own in
+the same directory, then ``os.replace``), so an interrupted run leaves only whole records: a
+record on disk is a trial that finished. Non-finite floats are stored as ``null`` so that the
+files are strict JSON.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from pliant import files
 from pliant.errors import ParameterError
 
 PLAN_FILE = "protocol.json"
@@ -98,14 +100,8 @@ def write_json(path: Path, data: Mapping[str, Any]) -> Path:
 
 def write_text(path: Path, text: str) -> Path:
     """Write ``text`` to ``path`` (UTF-8), atomically; returns ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # one writer per process
-    try:
+    with files.atomic(path) as partial:
         partial.write_text(text, encoding="utf-8")
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
     return path
 
 

@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from pliant import files
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
@@ -212,19 +213,12 @@ class TrialResult:
     def save_series(self, path: str | os.PathLike[str]) -> Path:
         """Write the time series as a compressed npz, atomically.
 
-        Through a temporary file of this process in the same folder, renamed into place; the
-        temporary file is removed if the write fails.
+        Through a temporary file of this call in the same folder, renamed into place
+        (:func:`pliant.files.atomic`); the temporary file is removed if the write fails.
         """
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(f".{path.name}.{os.getpid()}.partial.npz")
-        try:
+        with files.atomic(path, ".tmp.npz") as partial:
             np.savez_compressed(partial, **self.series)
-            partial.replace(path)
-        except BaseException:
-            partial.unlink(missing_ok=True)
-            raise
-        return path
+        return Path(path)
 
 
 def build_world(spec: TrialSpec) -> World:

@@ -18,6 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from pliant import files
 from pliant.errors import PliantError
 from pliant.sim.mechanisms import (
     PRESETS,
@@ -115,7 +116,7 @@ class VideoRecorder:
                 "(Debian: libegl1 libgl1 libegl-mesa0) or OSMesa (libosmesa6, MUJOCO_GL=osmesa)"
             ) from None
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._partial = self.path.with_name(self.path.name + ".partial.mp4")
+        self._partial = files.temporary_sibling(self.path, ".tmp.mp4")
         self._writer = imageio.get_writer(self._partial, fps=fps, macro_block_size=8)
 
     def capture(self, data: mujoco.MjData) -> None:

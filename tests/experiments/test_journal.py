@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -224,3 +225,26 @@ def test_read_records_are_sorted_by_device_then_index(tmp_path: Path) -> None:
     journal.write_json(journal.record_path(tmp_path, "drawer-3"), {"device": "drawer"})
     with pytest.raises(ParameterError, match="lacks the key 'index'"):
         journal.read_records(tmp_path)
+
+
+def test_two_writers_of_one_record_never_collide(tmp_path: Path) -> None:
+    """Two threads write the same record at once: every write succeeds, none is mixed."""
+    path = tmp_path / "record.json"
+    failures: list[BaseException] = []
+
+    def write(value: int) -> None:
+        for _ in range(200):
+            try:
+                journal.write_json(path, {"writer": value, "pad": [value] * 500})
+            except Exception as error:  # the race: another writer's rename took our file
+                failures.append(error)
+
+    writers = [threading.Thread(target=write, args=(k,)) for k in range(2)]
+    for writer in writers:
+        writer.start()
+    for writer in writers:
+        writer.join()
+    assert failures == []
+    data = journal.read_json(path)
+    assert data["pad"] == [data["writer"]] * 500
+    assert files(tmp_path) == ["record.json"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -494,3 +495,28 @@ def test_the_stance_takes_an_approach_that_can_be_posed_at_the_goal(name: str, c
     trial = draw_trial(suite_def("smoke").seed, int(index))
     assert trial.family == family
     assert build_world(trial.spec).stance.approach == chosen
+
+
+def test_two_writers_of_one_series_never_collide(tmp_path: Path) -> None:
+    """Two threads save the same series file at once (as two runs on one folder would): every
+    save succeeds and what is on disk is always a whole file."""
+    path = tmp_path / "drawer-0.npz"
+    failures: list[BaseException] = []
+
+    def write(value: float) -> None:
+        result = result_with({"t_s": np.full(2000, value)})
+        for _ in range(100):
+            try:
+                result.save_series(path)
+            except Exception as error:  # the race: another writer's rename took our file
+                failures.append(error)
+
+    writers = [threading.Thread(target=write, args=(float(k),)) for k in range(2)]
+    for writer in writers:
+        writer.start()
+    for writer in writers:
+        writer.join()
+    assert failures == []
+    with np.load(path) as saved:
+        assert saved["t_s"].shape == (2000,)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["drawer-0.npz"]
