@@ -16,14 +16,19 @@ Every file is written atomically (:func:`pliant.files.atomic`: a temporary file 
 the same directory, then ``os.replace``), so an interrupted run leaves only whole records: a
 record on disk is a trial that finished. Non-finite floats are stored as ``null`` so that the
 files are strict JSON.
+
+A run holds its journal folder locked (:func:`locked`): a second run on the same folder is
+refused at once instead of doing the same trials again.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +39,8 @@ from pliant.errors import ParameterError
 
 PLAN_FILE = "protocol.json"
 TRIALS_DIR = "trials"
+LOCK_FILE = ".lock"
+"""The file of a journal folder that the run using it holds locked (:func:`locked`)."""
 ERROR = "error"
 """Outcome of a trial whose set-up or run raised (e.g. a PlacementError); not a sim outcome."""
 
@@ -74,6 +81,36 @@ def record_path(out_dir: Path, name: str) -> Path:
 def series_path(out_dir: Path, name: str) -> Path:
     """Path of the time series of trial ``name`` in the protocol run directory ``out_dir``."""
     return series_file(out_dir / TRIALS_DIR, name)
+
+
+@contextmanager
+def locked(folder: Path) -> Iterator[None]:
+    """Hold the journal folder ``folder`` for this run; another run on it is refused.
+
+    An exclusive, non-blocking ``fcntl.flock`` on ``folder/.lock`` (created with the folder),
+    which holds the pid of its holder for the message. The kernel drops the lock when the
+    holder's process ends, however it ends (SIGKILL included): a lock file left behind by a
+    dead run is stale and the next run simply takes it over. The file itself is never deleted
+    (deleting it would let two runs lock two different files).
+
+    Raises:
+        ParameterError: another process holds ``folder``.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / LOCK_FILE, "a+", encoding="utf-8") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "unknown"
+            raise ParameterError(
+                f"{folder} is in use by another run (pid {holder}): wait for it to end or "
+                "choose another output directory"
+            ) from None
+        handle.truncate(0)
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        yield
 
 
 def json_ready(value: Any) -> Any:

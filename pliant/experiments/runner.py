@@ -154,7 +154,8 @@ def run_trials(
     Each finished trial is journaled at once, by this process, as ``out_dir/<name>.json`` (its
     description, result summary and tags) and ``out_dir/<name>.npz`` (its time series), each
     written atomically. Trials already journaled (with a result, not an error) are skipped, so
-    an interrupted run loses no finished trial: run it again to resume.
+    an interrupted run loses no finished trial: run it again to resume. The folder is locked
+    for the run (:func:`pliant.experiments.journal.locked`): a second run on it is refused.
 
     Args:
         jobs: the trials, with unique names.
@@ -172,7 +173,8 @@ def run_trials(
         "wall_time_s": ...}``.
 
     Raises:
-        ParameterError: bad arguments, or a journal of another run in ``out_dir``.
+        ParameterError: bad arguments, a journal of another run in ``out_dir``, or another
+            run using ``out_dir`` now.
         RunnerError: a worker process died or the cluster failed (the journal is kept).
     """
     started = time.perf_counter()
@@ -181,46 +183,47 @@ def run_trials(
     names = [journal.check_name(job.name) for job in jobs]
     if len(set(names)) != len(names):
         raise ParameterError("trial names must be unique")
-    pending, skipped = [], []
-    for job in jobs:
-        if _finished(folder, job):
-            skipped.append(job.name)
-        else:
-            pending.append(job)
-    if plan is not None:
-        journal.write_json(plan.path, plan.content)
-    outcomes: dict[str, str] = {}
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, disable=not progress) as bar:
-        text = f"{label}: {len(pending)} trials" + (
-            f" ({len(skipped)} already done)" if skipped else ""
+    with journal.locked(folder):
+        pending, skipped = [], []
+        for job in jobs:
+            if _finished(folder, job):
+                skipped.append(job.name)
+            else:
+                pending.append(job)
+        if plan is not None:
+            journal.write_json(plan.path, plan.content)
+        outcomes: dict[str, str] = {}
+        columns = (
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            TimeRemainingColumn(),
         )
-        task = bar.add_task(text, total=len(pending))
+        with Progress(*columns, disable=not progress) as bar:
+            text = f"{label}: {len(pending)} trials" + (
+                f" ({len(skipped)} already done)" if skipped else ""
+            )
+            task = bar.add_task(text, total=len(pending))
 
-        def done(job: Job, executed: Executed) -> None:
-            outcomes[job.name] = _journal(folder, job, executed)
-            failed = sum(value != "opened" for value in outcomes.values())
-            bar.update(task, advance=1, description=f"{text}, {failed} not opened")
+            def done(job: Job, executed: Executed) -> None:
+                outcomes[job.name] = _journal(folder, job, executed)
+                failed = sum(value != "opened" for value in outcomes.values())
+                bar.update(task, advance=1, description=f"{text}, {failed} not opened")
 
-        if scheduler is not None:
-            _run_dask(pending, scheduler, done)
-        elif count == 1 or len(pending) <= 1:
-            for job in pending:
-                done(job, execute_trial(job.spec))
-        else:
-            _run_pool(pending, min(count, len(pending)), done)
-    return {
-        "ran": [job.name for job in pending],
-        "skipped": skipped,
-        "outcomes": outcomes,
-        "wall_time_s": time.perf_counter() - started,
-    }
+            if scheduler is not None:
+                _run_dask(pending, scheduler, done)
+            elif count == 1 or len(pending) <= 1:
+                for job in pending:
+                    done(job, execute_trial(job.spec))
+            else:
+                _run_pool(pending, min(count, len(pending)), done)
+        return {
+            "ran": [job.name for job in pending],
+            "skipped": skipped,
+            "outcomes": outcomes,
+            "wall_time_s": time.perf_counter() - started,
+        }
 
 
 def _worker_init() -> None:

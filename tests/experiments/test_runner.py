@@ -4,7 +4,9 @@ worker pool or on a (stand-in) Dask scheduler; errors journaled, other runs refu
 from __future__ import annotations
 
 import json
+import os
 import socket
+import subprocess
 import sys
 import types
 from concurrent.futures import Future
@@ -79,7 +81,9 @@ def read(folder: Path, name: str) -> dict:
 
 
 def only_records(folder: Path) -> list[str]:
-    return sorted(path.name for path in folder.rglob("*") if path.is_file())
+    return sorted(
+        path.name for path in folder.rglob("*") if path.is_file() and path.name != journal.LOCK_FILE
+    )
 
 
 # ----------------------------------------------------------------------------- arguments
@@ -238,6 +242,51 @@ def test_a_journal_of_another_run_is_refused(tmp_path: Path, stubbed: list[Trial
     # the same description with other tags is the same trial
     again = Job("drawer-0", short(), short().describe(), {"note": "resumed"})
     assert run_trials([again], tmp_path, workers=1, progress=False)["skipped"] == ["drawer-0"]
+
+
+def test_a_second_run_on_a_folder_in_use_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """While a run works on a folder, another run on it is refused at once, naming the pid;
+    it neither runs the trials again nor touches the journal."""
+    refused: list[str] = []
+
+    def run(spec: TrialSpec) -> TrialResult:
+        with pytest.raises(ParameterError) as raised:
+            run_trials([job("b", short(seed=1))], tmp_path, workers=1, progress=False)
+        refused.append(str(raised.value))
+        return stub_result(spec)
+
+    monkeypatch.setattr(runner, "run_trial", run)
+    run_trials([job("a", short())], tmp_path, workers=1, progress=False)
+    assert len(refused) == 1
+    assert f"is in use by another run (pid {os.getpid()})" in refused[0]
+    assert not journal.record_file(tmp_path, "b").exists()
+    assert read(tmp_path, "a")["result"]["outcome"] == "timeout"
+
+
+def test_the_lock_of_a_killed_run_is_taken_over(tmp_path: Path, stubbed: list[TrialSpec]) -> None:
+    """A run killed while holding the folder leaves its lock file; the next run takes it."""
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, pathlib; from pliant.experiments import journal\n"
+            "with journal.locked(pathlib.Path(sys.argv[1])):\n"
+            "    print('held', flush=True); sys.stdin.read()",
+            str(tmp_path),
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert holder.stdout is not None and holder.stdout.readline() == "held\n"
+    with pytest.raises(ParameterError, match=f"pid {holder.pid}"):
+        run_trials([job("a", short())], tmp_path, workers=1, progress=False)
+    holder.kill()
+    holder.wait()
+    assert (tmp_path / journal.LOCK_FILE).read_text() == f"{holder.pid}\n"  # stale, left
+    assert run_trials([job("a", short())], tmp_path, workers=1, progress=False)["ran"] == ["a"]
 
 
 def test_the_plan_is_written_once_the_journal_is_known_to_belong_to_the_run(
