@@ -27,6 +27,8 @@ import fcntl
 import json
 import math
 import os
+import zipfile
+import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -151,6 +153,19 @@ def read_json(path: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: expected a JSON object, got {type(data).__name__}")
     return data
+
+
+def series_intact(path: Path) -> bool:
+    """Whether the series file ``path`` is there and whole.
+
+    An ``.npz`` is a zip archive: every member is read and checked against its CRC, so a
+    truncated, cut or altered file is found (not one rewritten whole by someone else).
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return archive.testzip() is None
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error):
+        return False
 
 
 def read_folder(folder: Path, required: Sequence[str]) -> list[dict[str, Any]]:

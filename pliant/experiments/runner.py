@@ -123,10 +123,12 @@ def _journal(folder: Path, job: Job, executed: Executed) -> str:
 
 
 def _finished(folder: Path, job: Job) -> bool:
-    """Whether ``job`` has a record (other than an error) for this very trial.
+    """Whether ``job`` has a record (other than an error) for this very trial, whole.
 
     A record of another trial under the same name means the folder belongs to another run:
-    ParameterError, rather than mixing the two.
+    ParameterError, rather than mixing the two. A record whose series file is missing or
+    damaged (:func:`pliant.experiments.journal.series_intact`) is not trusted: the trial runs
+    again.
     """
     path = journal.record_file(folder, job.name)
     if not path.is_file():
@@ -137,7 +139,9 @@ def _finished(folder: Path, job: Job) -> bool:
             f"{path} holds a different trial than {job.name} of this run; use another "
             "output directory or delete it"
         )
-    return record.get("result", {}).get("outcome") != journal.ERROR
+    if record.get("result", {}).get("outcome") == journal.ERROR:
+        return False
+    return journal.series_intact(journal.series_file(folder, job.name))
 
 
 def run_trials(
@@ -153,8 +157,9 @@ def run_trials(
 
     Each finished trial is journaled at once, by this process, as ``out_dir/<name>.json`` (its
     description, result summary and tags) and ``out_dir/<name>.npz`` (its time series), each
-    written atomically. Trials already journaled (with a result, not an error) are skipped, so
-    an interrupted run loses no finished trial: run it again to resume. The folder is locked
+    written atomically. Trials already journaled (with a result, not an error, and a whole
+    series file) are skipped, so an interrupted run loses no finished trial: run it again to
+    resume. The folder is locked
     for the run (:func:`pliant.experiments.journal.locked`): a second run on it is refused.
 
     Args:

@@ -248,3 +248,18 @@ def test_two_writers_of_one_record_never_collide(tmp_path: Path) -> None:
     data = journal.read_json(path)
     assert data["pad"] == [data["writer"]] * 500
     assert files(tmp_path) == ["record.json"]
+
+
+def test_series_intact_finds_a_truncated_altered_or_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "drawer-0.npz"
+    np.savez_compressed(path, t_s=np.arange(1000.0), f=np.sin(np.arange(1000.0)))
+    whole = path.read_bytes()
+    assert journal.series_intact(path)
+    path.write_bytes(whole[: len(whole) - 100])  # cut short
+    assert not journal.series_intact(path)
+    middle = len(whole) // 2
+    path.write_bytes(whole[:middle] + bytes([whole[middle] ^ 0xFF]) + whole[middle + 1 :])
+    assert not journal.series_intact(path)  # one byte of the data altered: its CRC fails
+    path.write_bytes(b"not a zip at all")
+    assert not journal.series_intact(path)
+    assert not journal.series_intact(tmp_path / "missing.npz")

@@ -175,6 +175,21 @@ def test_resume_runs_only_missing_and_failed_trials(tmp_path: Path) -> None:
     assert read(tmp_path, "drawer-1")["result"]["outcome"] == "timeout"
 
 
+def test_a_damaged_or_missing_series_is_run_again(tmp_path: Path, stubbed: list[TrialSpec]) -> None:
+    """Resume trusts a record only with its whole series: a truncated or missing .npz is a
+    trial to run again, not one done."""
+    jobs = [job(f"drawer-{k}", short(seed=k)) for k in range(3)]
+    run_trials(jobs, tmp_path, workers=1, progress=False)
+    truncated = journal.series_file(tmp_path, "drawer-1")
+    truncated.write_bytes(truncated.read_bytes()[: truncated.stat().st_size // 2])
+    journal.series_file(tmp_path, "drawer-2").unlink()
+    again = run_trials(jobs, tmp_path, workers=1, progress=False)
+    assert again["skipped"] == ["drawer-0"]
+    assert again["ran"] == ["drawer-1", "drawer-2"]
+    for name in ("drawer-1", "drawer-2"):
+        assert journal.series_intact(journal.series_file(tmp_path, name))
+
+
 def test_an_error_in_a_trial_is_journaled_with_its_traceback(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
