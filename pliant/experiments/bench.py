@@ -33,7 +33,13 @@ from pliant.experiments import journal
 from pliant.experiments.conditions import FORCE_LIMIT_N, beyond_force_limit, trial_conditions
 from pliant.experiments.methods import METHODS, method
 from pliant.experiments.runner import Job, Plan, run_trials
-from pliant.experiments.statistics import median_or_none, metric_values, number, outcome_counts
+from pliant.experiments.statistics import (
+    median_or_none,
+    metric_values,
+    number,
+    outcome_counts,
+    plural,
+)
 from pliant.experiments.suites import FAMILIES, family_of
 from pliant.experiments.trial import TrialSpec
 
@@ -121,17 +127,47 @@ def run_bench(
     names = method_names(methods)
     jobs = bench_jobs(trials, names)
     description = dict(suite or {})
-    plan = Plan(
-        out / PLAN_FILE,
-        {
-            "suite": description,
-            "methods": names,
-            "trials": [name for name, _ in trials],
-            "redraws": {name: list(found) for name, found in (redraws or {}).items()},
-        },
-    )
-    label = f"{description.get('name', out.name)} × {len(names)} methods"
-    return run_trials(jobs, out, workers, progress, label, scheduler, plan)
+    plan = {
+        "suite": description,
+        "methods": names,
+        "trials": [name for name, _ in trials],
+        "redraws": {name: list(found) for name, found in (redraws or {}).items()},
+    }
+    label = f"{description.get('name', out.name)} × {plural(len(names), 'method')}"
+    merged = Plan(out / PLAN_FILE, merge_plans(out / PLAN_FILE, plan))
+    return run_trials(jobs, out, workers, progress, label, scheduler, merged)
+
+
+def merge_plans(path: Path, plan: Mapping[str, Any]) -> dict[str, Any]:
+    """``plan`` joined to the plan already at ``path``: a run never shrinks a benchmark.
+
+    A run of fewer trials, methods or families into a benchmark directory adds what it runs
+    to what the directory covers, so the summary still covers every trial and method run
+    there before (the earlier ones first). A plan of another suite (another name or seed) is
+    refused with ParameterError.
+    """
+    if not path.is_file():
+        return dict(plan)
+    old = journal.read_json(path)
+    old_suite, new_suite = old.get("suite", {}), plan["suite"]
+    for key in ("name", "seed"):
+        if old_suite and new_suite and old_suite.get(key) != new_suite.get(key):
+            raise ParameterError(
+                f"{path.parent} holds a benchmark of suite {old_suite.get('name')} (seed "
+                f"{old_suite.get('seed')}), not {new_suite.get('name')} (seed "
+                f"{new_suite.get('seed')}): choose another output directory"
+            )
+    trials = list(dict.fromkeys([*old.get("trials", []), *plan["trials"]]))
+    suite = {**old_suite, **new_suite}
+    if suite:
+        families = {**old_suite.get("families", {}), **new_suite.get("families", {})}
+        suite.update(trials=len(trials), families=families)
+    return {
+        "suite": suite,
+        "methods": list(dict.fromkeys([*old.get("methods", []), *plan["methods"]])),
+        "trials": trials,
+        "redraws": {**old.get("redraws", {}), **plan["redraws"]},
+    }
 
 
 # ----------------------------------------------------------------------------- summary
@@ -216,7 +252,8 @@ def projection_effect(records: Mapping[str, list[dict[str, Any]]]) -> dict[str, 
 def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     """Summarize the benchmark of ``out_dir``: ``summary.json``, ``summary.md`` and the plots.
 
-    Covers the trials and methods of the plan (the last run): per method and per family the
+    Covers the trials and methods of the plan (every run into ``out_dir`` so far,
+    :func:`merge_plans`): per method and per family the
     success rate, median and 95th percentile of the peak f⊥, median persistent f⊥, median time
     to open (opened trials only) and the outcome counts; ``missing`` counts planned trials
     without a record. Failures (every outcome but ``opened``, errors included) are listed.
@@ -310,7 +347,7 @@ def markdown(summary: Mapping[str, Any]) -> str:
     text = ""
     if suite:
         text += f"Suite `{suite.get('name')}` (seed {suite.get('seed')}): "
-        text += f"{suite.get('trials')} trials × {len(methods)} methods.\n\n"
+        text += f"{plural(suite.get('trials'), 'trial')} × {plural(len(methods), 'method')}.\n\n"
     text += (
         "| method | opened | peak f⊥ median / p95 [N] | persistent f⊥ median [N] "
         "| time to open median [s] | not opened |\n|---|---|---|---|---|---|\n"

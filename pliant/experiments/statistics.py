@@ -1,4 +1,5 @@
-"""Statistics over journaled trial records: metric values, medians, outcome counts, numbers.
+"""Statistics over journaled trial records: metric values, medians, outcome counts, numbers
+and counts as words.
 
 The summaries of the protocol (:mod:`pliant.experiments.protocol`) and of the benchmark
 (:mod:`pliant.experiments.bench`) are built from these.
@@ -49,3 +50,8 @@ def maximum_or_none(values: list[float]) -> float | None:
 def number(value: float | None, digits: int = 1) -> str:
     """``value`` with ``digits`` decimals for a table, an en dash for None."""
     return "–" if value is None else f"{value:.{digits}f}"
+
+
+def plural(count: int, noun: str) -> str:
+    """``count`` and ``noun``, in the plural unless ``count`` is 1: "1 trial", "3 trials"."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"

@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from pliant import cli
 from pliant.errors import ParameterError
 from pliant.experiments import journal
+from pliant.experiments import runner as runner_module
 from pliant.experiments.bench import (
     F_PERP_PNG,
     PLAN_FILE,
@@ -28,7 +29,7 @@ from pliant.experiments.bench import (
 )
 from pliant.experiments.methods import METHODS
 from pliant.experiments.suites import suite, suite_description
-from pliant.experiments.trial import TrialSpec
+from pliant.experiments.trial import TrialResult, TrialSpec
 from pliant.sim.mechanisms import Prismatic
 
 SHORT_S = 0.3  # simulated seconds of a bench-test trial
@@ -188,6 +189,39 @@ def test_a_directory_of_another_suite_is_refused(tmp_path: Path, trials: list) -
     other = [("drawer-0000", dataclasses.replace(trials[0][1], v_d_m_s=0.02))]
     with pytest.raises(ParameterError, match="different trial"):
         run_bench(other, tmp_path, ["gated"], workers=1, progress=False)
+
+
+def stub_trial(spec: TrialSpec) -> TrialResult:
+    """A timeout without simulation, for tests of the plan rather than of the trials."""
+    return TrialResult("timeout", "stub", 0.0, float(spec.goal), None, 0.1, 0.0, {}, {})
+
+
+def test_a_subset_run_adds_to_the_benchmark_and_never_shrinks_its_summary(
+    tmp_path: Path, trials: list, methods: list, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(runner_module, "run_trial", stub_trial)
+    full = suite_description("smoke", len(trials))
+    run_bench(trials, tmp_path, methods, workers=1, progress=False, suite=full)
+    before = summarize_bench(tmp_path)
+    subset = suite_description("smoke", 1, ["drawer"])
+    report = run_bench(trials[:1], tmp_path, methods[:1], workers=1, progress=False, suite=subset)
+    assert report["ran"] == [] and report["skipped"] == [f"{methods[0]}/{trials[0][0]}"]
+    after = summarize_bench(tmp_path)
+    assert list(after["methods"]) == methods
+    assert after["methods"] == before["methods"]  # every method, every trial still counted
+    assert after["suite"]["trials"] == len(trials)
+    assert set(after["suite"]["families"]) == set(full["families"])
+    plan = json.loads((tmp_path / PLAN_FILE).read_text())
+    assert plan["trials"] == [name for name, _ in trials] and plan["methods"] == methods
+    with pytest.raises(ParameterError, match="holds a benchmark of suite smoke"):
+        run_bench(
+            trials[:1],
+            tmp_path,
+            methods[:1],
+            workers=1,
+            progress=False,
+            suite=suite_description("standard", 1),
+        )
 
 
 @pytest.mark.skipif(
