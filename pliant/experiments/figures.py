@@ -18,7 +18,6 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -27,6 +26,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from pliant import files
+from pliant.experiments.runner import worker_pool
 from pliant.experiments.trial import CONVERGED_DEG, TrialResult, TrialSpec, run_trial
 from pliant.sim.mechanisms import cupboard_door, drawer
 
@@ -382,7 +382,7 @@ def plot_projection_comparison(without: Run, with_: Run, path: Path) -> Path:
 def _run_all(specs: list[TrialSpec], workers: int) -> list[TrialResult]:
     if workers == 1:
         return [run_trial(spec) for spec in specs]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with worker_pool(workers) as pool:
         return list(pool.map(run_trial, specs))
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 import traceback
 from collections.abc import Callable, Mapping, Sequence
@@ -37,6 +38,9 @@ from pliant.experiments.trial import TrialResult, TrialSpec, run_trial
 
 SCHEDULER_TIMEOUT_S = 10.0
 """Time allowed to connect to a Dask scheduler [s]."""
+
+PARENT_POLL_S = 0.5
+"""How often a worker process checks that the process that started it is alive [s]."""
 
 
 class RunnerError(PliantError):
@@ -231,15 +235,39 @@ def run_trials(
         }
 
 
-def _worker_init() -> None:
-    """Ctrl-C ends a worker at once and quietly (its trial is lost, the journal is not)."""
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes that never outlive the process that made it.
+
+    Ctrl-C ends a worker at once and quietly (its trial is lost, the journal is not). Each
+    worker also watches its parent and ends itself once orphaned, within
+    :data:`PARENT_POLL_S`: a parent killed outright (SIGKILL, the OOM killer) has no time to
+    stop its workers, which would otherwise run on for minutes. The multiprocessing resource
+    tracker then ends too, its last client gone.
+    """
+    return ProcessPoolExecutor(
+        workers,
+        mp_context=get_context("spawn"),
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
+    )
+
+
+def _worker_init(parent: int) -> None:
+    """In a worker: default Ctrl-C, and a daemon thread that ends it when ``parent`` has gone."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Wait while the worker's parent is ``parent``; once orphaned, end the worker at once."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
 
 
 def _run_pool(jobs: list[Job], workers: int, done: Callable[[Job, Executed], None]) -> None:
     """Run ``jobs`` on ``workers`` spawned processes, calling ``done(job, executed)`` each."""
-    context = get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
+    with worker_pool(workers) as pool:
         futures: dict[Future[Executed], Job] = {
             pool.submit(execute_trial, job.spec): job for job in jobs
         }

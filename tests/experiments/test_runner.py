@@ -8,6 +8,7 @@ import os
 import socket
 import subprocess
 import sys
+import time
 import types
 from concurrent.futures import Future
 from concurrent.futures.process import BrokenProcessPool
@@ -338,7 +339,13 @@ class BrokenPool:
 
     instances: ClassVar[list[BrokenPool]] = []
 
-    def __init__(self, workers: int, mp_context: object = None, initializer: object = None):
+    def __init__(
+        self,
+        workers: int,
+        mp_context: object = None,
+        initializer: object = None,
+        initargs: tuple = (),
+    ) -> None:
         self.workers = workers
         self.shutdowns: list[dict] = []
         BrokenPool.instances.append(self)
@@ -423,6 +430,57 @@ def dask(monkeypatch: pytest.MonkeyPatch, stubbed: list[TrialSpec]) -> type[Stan
     module.as_completed = lambda futures: iter(list(futures))
     monkeypatch.setitem(sys.modules, "distributed", module)
     return StandInClient
+
+
+def children(pid: int) -> list[int]:
+    """The pids of the live (not zombie) children of ``pid``, from /proc."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rpartition(")")[2].split()
+        except OSError:  # ended meanwhile
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            found.append(int(stat.parent.name))
+    return found
+
+
+def alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie waiting for its new parent to reap it does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads processes from /proc")
+def test_the_workers_end_when_their_parent_is_killed() -> None:
+    """SIGKILL of the process running a pool (no time to clean up): its workers, busy on a
+    long task, and the resource tracker end within seconds, not minutes."""
+    script = (
+        "import os, time\n"
+        "from pliant.experiments.runner import worker_pool\n"
+        "pool = worker_pool(2)\n"
+        "print(pool.submit(os.getpid).result(), flush=True)\n"
+        "busy = [pool.submit(time.sleep, 120) for _ in range(2)]\n"
+        "time.sleep(120)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert parent.stdout is not None
+        worker = int(parent.stdout.readline())
+        deadline = time.monotonic() + 30.0
+        while len(children(parent.pid)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.1)  # two workers and the resource tracker
+        started = children(parent.pid)
+        assert worker in started and len(started) >= 3
+    finally:
+        parent.kill()
+        parent.wait()
+    deadline = time.monotonic() + 10.0
+    while any(alive(pid) for pid in started) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert [pid for pid in started if alive(pid)] == []
 
 
 def test_a_scheduler_runs_the_trials_and_they_are_journaled_here(
