@@ -22,6 +22,7 @@ from pliant.sim.mechanisms import (
     drawer,
     load_mechanism,
     mechanism_from_dict,
+    schema,
 )
 from tests.sim.mechanisms.helpers import (
     ASSETS,
@@ -76,7 +77,12 @@ opening_range_rad = 1.9
         (GOOD_DOOR.replace("1.9\n", "4.0\n"), ["opening_range_rad"]),
         (GOOD_DOOR.replace("0.4\n", "0.9\n"), ["handle_radius_m", "leaf"]),
         (GOOD_DOOR.replace('"revolute"', '"hinge"'), ["type", "'prismatic'", "'hinge'"]),
-        (GOOD_DOOR.replace('type = "revolute"\n', ""), ["type"]),
+        (GOOD_DOOR.replace('type = "revolute"\n', ""), ["missing required key 'type'"]),
+        (GOOD_DRAWER + "mass_kg = inf\n", ["mass_kg must be finite, got inf"]),
+        (GOOD_DRAWER.replace("[-1.0, 0.0, 0.0]", "[nan, 0.0, 0.0]"), ["axis must be finite"]),
+        (GOOD_DRAWER + "[latch]\nzone = -inf\n", ["latch.zone must be finite"]),
+        ("[mechanism]\n" + GOOD_DRAWER, ["unknown table '[mechanism]'", "[latch]"]),
+        (GOOD_DRAWER + "[handle]\nwidth_m = 0.1\n", ["unknown table '[handle]'"]),
         (GOOD_DOOR + "travel_m = 0.4\n", ["unknown key 'travel_m'"]),
         ("type = [\n", ["invalid TOML"]),
     ],
@@ -211,3 +217,29 @@ def test_pushed_reads_as_a_flag_from_toml(tmp_path: Path) -> None:
     path.write_text(GOOD_DOOR + "pushed = true\nhinge_offset_m = 0.01\ngoal_rad = 1.0\n")
     door = load_mechanism(path)
     assert door.pushed is True and door.hinge_offset_m == 0.01 and door.goal_rad == 1.0
+
+
+def test_a_file_that_is_not_text_is_refused_naming_it(tmp_path: Path) -> None:
+    path = tmp_path / "image.toml"
+    path.write_bytes(b"type = 'prismatic'\n\x89PNG\r\n\x1a\n\xff\xfe")
+    with pytest.raises(ParameterError, match=r"image\.toml: not a TOML text file \(not UTF-8"):
+        load_mechanism(path)
+
+
+def test_a_file_beyond_the_size_limit_is_refused_before_it_is_parsed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / "huge.toml"
+    padding = "# padding\n" * (schema.MAX_TOML_BYTES // 10)  # valid TOML, over 1 MiB
+    path.write_text(GOOD_DRAWER + padding)
+    assert path.stat().st_size > schema.MAX_TOML_BYTES
+
+    def no_parse(text: str) -> None:
+        raise AssertionError("parsed")
+
+    monkeypatch.setattr(tomllib, "loads", no_parse)
+    with pytest.raises(ParameterError, match=r"huge\.toml: larger than 1024 KiB"):
+        load_mechanism(path)
+    monkeypatch.undo()
+    path.write_text(GOOD_DRAWER + "# padding\n" * 1000)  # under the limit: read as usual
+    assert isinstance(load_mechanism(path), Prismatic)
