@@ -3,19 +3,31 @@
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import math
+import os
+import re
 import sys
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import pytest
+from rich.console import Console
 from typer.testing import CliRunner
 
 from pliant import cli
+from pliant.cli import common as cli_common
+from pliant.cli import experiments as cli_experiments
+from pliant.cli import trial as cli_trial
+from pliant.experiments.families import FAMILIES
+from pliant.experiments.methods import METHODS
 from pliant.experiments.protocol import paper_protocol
-from pliant.sim.mechanisms import load_mechanism
-from pliant.sim.stance import CONSTRAINTS, PlacementError
+from pliant.experiments.suites import SUITES
+from pliant.experiments.trial import TrialResult, TrialSpec
+from pliant.sim.mechanisms import PRESETS, load_mechanism
+from pliant.sim.stance import APPROACHES, CONSTRAINTS, PlacementError
 from pliant.sim.world import World
 
 runner = CliRunner()
@@ -55,17 +67,28 @@ def test_bad_toml_exits_2_naming_the_key(tmp_path: Path) -> None:
     assert "unknown key 'flavour'" in one_line_error(result)
 
 
-def test_out_of_range_v_d_exits_2() -> None:
-    result = runner.invoke(cli.app, ["run", "drawer", "--v-d", "0.5"])
-    assert result.exit_code == 2
-    assert "v_d_m_s" in one_line_error(result)
+def main_exit(args: list[str], capsys: pytest.CaptureFixture, monkeypatch) -> tuple[int, str]:
+    """``pliant ARGS`` through the console entry point: its exit code and its one error line
+    (typer's usage errors included, as a user sees them)."""
+    monkeypatch.setattr(sys, "argv", ["pliant", *args])
+    with pytest.raises(SystemExit) as exited:
+        cli.main()
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), lines
+    return int(exited.value.code), lines[0]
+
+
+def test_out_of_range_v_d_exits_2_naming_the_flag(capsys, monkeypatch) -> None:
+    code, line = main_exit(["run", "drawer", "--v-d", "0.5"], capsys, monkeypatch)
+    assert code == 2
+    assert "'--v-d'" in line and "0.2" in line
 
 
 def test_run_writes_result_and_series(tmp_path: Path) -> None:
     out = tmp_path / "run"
     args = ["run", "drawer", "--time-limit", "0.3", "--v-d", "0.04", "--out", str(out)]
     result = runner.invoke(cli.app, args)
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == cli_common.NOT_OPENED, result.output  # ran, but did not open
     data = json.loads((out / "result.json").read_text())
     assert data["outcome"] == "timeout"
     assert data["goal"] == pytest.approx(0.36) and data["opening"] >= 0.0
@@ -95,8 +118,10 @@ def test_reproduce_runs_summarizes_and_makes_figures(
         ]
 
     made: list[Path] = []
-    monkeypatch.setattr(cli, "paper_protocol", short_protocol)
-    monkeypatch.setattr(cli, "_make_figures", lambda out: made.append(out) or [])
+    monkeypatch.setattr(cli_experiments, "paper_protocol", short_protocol)
+    monkeypatch.setattr(
+        cli_experiments, "_make_figures", lambda out, workers: made.append(out) or []
+    )
     out = tmp_path / "repro"
     args = ["reproduce", "--trials", "1", "--workers", "1", "--no-ablation", "--out", str(out)]
     result = runner.invoke(cli.app, args)
@@ -127,7 +152,7 @@ def run_spec(tmp_path: Path, args: list[str]) -> dict:
     """``pliant run ARGS --out tmp/run`` (short), its result.json."""
     out = tmp_path / "run"
     result = runner.invoke(cli.app, ["run", *args, "--out", str(out)])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == cli_common.NOT_OPENED, result.output  # too short to open
     return json.loads((out / "result.json").read_text())
 
 
@@ -193,17 +218,22 @@ def test_an_explicit_d0_and_a_hinge_goal_in_degrees_reach_the_spec(tmp_path: Pat
         (["--d0", "0,0,0"], "d0 must be a non-zero vector"),
         (["--approach", "sideways"], "approach must be one of front, above, below, side or auto"),
         (["--goal", "0.5"], "goal must be in (0, 0.4]"),  # beyond the drawer's end stop
-        (["--forward", "0.5"], "forward_m"),
-        (["--lateral", "-0.4"], "lateral_m"),
-        (["--yaw-deg", "60"], "yaw_rad"),
-        (["--d0-error-deg", "90"], "d0_error_rad"),
-        (["--time-limit", "-1"], "time_limit_s"),
+        (["--forward", "0.5"], "'--forward'"),
+        (["--lateral", "-0.4"], "'--lateral'"),
+        (["--yaw-deg", "60"], "'--yaw-deg'"),
+        (["--d0-error-deg", "90"], "'--d0-error-deg': 90 is not in the range 0<=x<90"),
+        (["--time-limit", "-1"], "'--time-limit'"),
+        (["--t-ma", "9"], "'--t-ma'"),
+        (["--seed", "-1"], "'--seed'"),
+        (["--encoder-gear", "0.5"], "'--encoder-gear'"),
     ],
 )
-def test_a_bad_run_option_exits_2_with_one_line(args: list[str], needle: str) -> None:
-    result = runner.invoke(cli.app, ["run", "drawer", *args])
-    assert result.exit_code == 2, result.output
-    assert needle in one_line_error(result)
+def test_a_bad_run_option_exits_2_with_one_line_naming_the_flag(
+    args: list[str], needle: str, capsys, monkeypatch
+) -> None:
+    code, line = main_exit(["run", "drawer", *args], capsys, monkeypatch)
+    assert code == 2
+    assert needle in line
 
 
 def test_a_hinge_goal_beyond_the_end_stop_exits_2() -> None:
@@ -249,3 +279,159 @@ def test_run_help_lists_the_new_options() -> None:
         "--approach",
     ):
         assert flag in result.output, flag
+
+
+# ----------------------------------------------------------------------------- scripts and faults
+
+
+def opened_result(spec: TrialSpec) -> TrialResult:
+    """An opened trial without simulation, for tests of the command rather than the trial."""
+    return TrialResult("opened", "stub", 0.36, 0.36, 1.0, 1.0, 0.0, {}, {"t_s": np.zeros(1)})
+
+
+def test_a_trial_that_opens_exits_0_and_one_that_does_not_exits_3(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(cli_trial, "run_trial", lambda spec, world, on_tick: opened_result(spec))
+    result = runner.invoke(cli.app, ["run", "drawer", "--out", str(tmp_path / "ok")])
+    assert result.exit_code == 0, result.output
+    assert json.loads((tmp_path / "ok" / "result.json").read_text())["outcome"] == "opened"
+    assert cli_common.NOT_OPENED not in (0, 1, 2)  # distinct from success, crashes and bad input
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "drawer", "--out", "{blocked}/run"],
+        ["run", "drawer", "--video", "{blocked}/door.mp4"],
+        ["figures", "--out", "{blocked}/figures"],
+        ["reproduce", "--out", "{blocked}/reproduce"],
+        ["bench", "--suite", "smoke", "--out", "{blocked}/bench"],
+    ],
+)
+def test_an_unwritable_output_exits_2_before_any_work(
+    args: list[str], tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    blocked = tmp_path / "file"  # a file where a folder should be: no one can write under it
+    blocked.write_text("")
+
+    def no_work(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the work started")
+
+    for module, name in (
+        (cli_trial, "run_trial"),
+        (cli_trial, "target_world"),
+        (cli_experiments, "run_protocol"),
+        (cli_experiments, "suite_trials"),
+        (cli_experiments, "_make_figures"),
+    ):
+        monkeypatch.setattr(module, name, no_work)
+    filled = [arg.replace("{blocked}", str(blocked)) for arg in args]
+    code, line = main_exit(filled, capsys, monkeypatch)
+    assert code == 2
+    flag = "--video" if "--video" in args else "--out"
+    assert line.startswith(f"error: {flag}: cannot write to {blocked}")
+
+
+class FakeRecorder:
+    """A VideoRecorder stand-in: the frames it got, and whether it was closed or aborted."""
+
+    made: ClassVar[list[FakeRecorder]] = []
+
+    def __init__(self, model: object, path: Path, fps: int, camera: object) -> None:
+        self.path, self.frames, self.closed, self.aborted = path, 0, False, False
+        FakeRecorder.made.append(self)
+
+    def capture(self, data: object) -> None:
+        self.frames += 1
+
+    def close(self) -> Path:
+        self.closed = True
+        self.path.write_bytes(b"video")  # the final name, as the real one renames into it
+        return self.path
+
+    def abort(self) -> None:
+        self.aborted = True
+
+
+def test_an_interrupted_video_is_deleted_not_left_looking_complete(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def interrupted(spec: TrialSpec, world: World, on_tick) -> TrialResult:
+        for tick in range(200):
+            on_tick(tick, world)
+        raise KeyboardInterrupt
+
+    FakeRecorder.made.clear()
+    monkeypatch.setattr(cli_trial, "VideoRecorder", FakeRecorder)
+    monkeypatch.setattr(cli_trial, "run_trial", interrupted)
+    video, out = tmp_path / "door.mp4", tmp_path / "run"
+    result = runner.invoke(cli.app, ["run", "drawer", "--video", str(video), "--out", str(out)])
+    assert result.exit_code == cli_common.INTERRUPTED
+    last = result.stderr.strip().splitlines()[-1]  # after the line that the trial started
+    assert last == f"error: interrupted: nothing written, {video} deleted"
+    (recorder,) = FakeRecorder.made
+    assert recorder.frames == 7 and recorder.aborted and not recorder.closed
+    assert not video.exists() and not (out / "result.json").exists()
+
+
+def test_h_is_help_and_version_prints_the_version(capsys, monkeypatch) -> None:
+    for args in (["-h"], ["run", "-h"], ["bench", "-h"]):
+        result = runner.invoke(cli.app, args)
+        assert result.exit_code == 0 and "Usage" in result.output, args
+    result = runner.invoke(cli.app, ["--version"])
+    assert result.exit_code == 0
+    assert re.fullmatch(r"pliant (\d+\.\d+\.\d+\S*|\(not installed: no version\))\n", result.stdout)
+
+
+def test_list_names_every_preset_method_suite_family_and_approach() -> None:
+    result = runner.invoke(cli.app, ["list"])
+    assert result.exit_code == 0
+    for name in [*PRESETS, *METHODS, *SUITES, *FAMILIES, *APPROACHES]:
+        assert name in result.stdout, name
+    result = runner.invoke(cli.app, ["list", "--json"])
+    data = json.loads(result.stdout)
+    assert list(data["presets"]) == list(PRESETS) and list(data["methods"]) == list(METHODS)
+    assert list(data["suites"]) == list(SUITES) and data["families"] == list(FAMILIES)
+    assert data["approaches"] == [*APPROACHES, "auto"]
+
+
+def test_run_json_prints_result_json_alone_on_stdout(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    args = ["run", "drawer", "--time-limit", "0.2", "--out", str(out), "--json"]
+    result = runner.invoke(cli.app, args)
+    assert result.exit_code == cli_common.NOT_OPENED
+    assert json.loads(result.stdout) == json.loads((out / "result.json").read_text())
+    # stderr is not a terminal here: the start of the trial is one line there, for CI logs
+    assert "running drawer (up to 0 s simulated)" in result.stderr
+
+
+def test_a_single_trial_shows_its_simulated_time_on_a_terminal(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    screen = io.StringIO()
+    monkeypatch.setattr(cli_common, "progress_console", Console(file=screen, force_terminal=True))
+    seen: list[float] = []
+
+    def ticking(spec: TrialSpec, world: World, on_tick) -> TrialResult:
+        for tick in range(301):
+            on_tick(tick, world)
+            seen.append(tick)
+        return opened_result(spec)
+
+    monkeypatch.setattr(cli_trial, "run_trial", ticking)
+    result = runner.invoke(cli.app, ["run", "drawer", "--out", str(tmp_path / "run")])
+    assert result.exit_code == 0, result.output
+    assert "s simulated" in screen.getvalue() and "running drawer" in screen.getvalue()
+    assert len(seen) == 301
+
+
+def test_figures_takes_workers_and_defaults_to_at_most_4(monkeypatch, tmp_path: Path) -> None:
+    made: list[tuple[Path, int]] = []
+    monkeypatch.setattr(
+        cli_experiments, "_make_figures", lambda out, workers: made.append((out, workers))
+    )
+    for extra in (["--workers", "1"], []):
+        assert runner.invoke(cli.app, ["figures", "--out", str(tmp_path), *extra]).exit_code == 0
+    assert made == [(tmp_path, 1), (tmp_path, min(4, os.cpu_count() or 1))]
+    assert runner.invoke(cli.app, ["figures", "--workers", "0"]).exit_code == 2

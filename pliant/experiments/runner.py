@@ -18,22 +18,27 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from datetime import timedelta
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from rich.console import Console
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
     Progress,
+    ProgressColumn,
+    Task,
     TextColumn,
     TimeElapsedColumn,
-    TimeRemainingColumn,
 )
+from rich.text import Text
 
 from pliant.control import checks
 from pliant.errors import ParameterError, PliantError
 from pliant.experiments import journal
+from pliant.experiments.statistics import plural
 from pliant.experiments.trial import TrialResult, TrialSpec, run_trial
 
 SCHEDULER_TIMEOUT_S = 10.0
@@ -171,7 +176,8 @@ def run_trials(
         out_dir: the journal folder (created if needed).
         workers: local worker processes (spawned), >= 1; 1 runs the trials in this process.
             Ignored with ``scheduler``.
-        progress: show a rich progress bar.
+        progress: show a rich progress bar on stderr (a line per finished trial where
+            stderr is not a terminal).
         label: the progress bar's text.
         scheduler: address of a Dask distributed scheduler (``tcp://host:8786``) to run the
             trials on its workers instead (needs the ``cluster`` extra); journaled here.
@@ -202,23 +208,19 @@ def run_trials(
         if plan is not None:
             journal.write_json(plan.path, plan.content)
         outcomes: dict[str, str] = {}
-        columns = (
-            TextColumn("{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            TimeRemainingColumn(),
-        )
-        with Progress(*columns, disable=not progress) as bar:
-            text = f"{label}: {len(pending)} trials" + (
+        with progress_bar(progress) as bar:
+            text = f"{label}: {plural(len(pending), 'trial')}" + (
                 f" ({len(skipped)} already done)" if skipped else ""
             )
             task = bar.add_task(text, total=len(pending))
+            lines = progress and not bar.console.is_terminal  # a log, not a live bar
 
             def done(job: Job, executed: Executed) -> None:
                 outcomes[job.name] = _journal(folder, job, executed)
                 failed = sum(value != "opened" for value in outcomes.values())
                 bar.update(task, advance=1, description=f"{text}, {failed} not opened")
+                if lines:
+                    bar.console.print(_log_line(bar.tasks[task], job, outcomes), markup=False)
 
             if scheduler is not None:
                 _run_dask(pending, scheduler, done)
@@ -249,6 +251,53 @@ def worker_pool(workers: int) -> ProcessPoolExecutor:
         mp_context=get_context("spawn"),
         initializer=_worker_init,
         initargs=(os.getpid(),),
+    )
+
+
+class MeanTimeRemainingColumn(ProgressColumn):
+    """Time left at the mean pace since the start (:func:`remaining_s`), or ``-:--:--``.
+
+    Rich's own TimeRemainingColumn extrapolates the pace of the last updates, which jumps by
+    minutes with parallel workers: two trials that end together look like a burst of speed,
+    a long trial after them like a stall.
+    """
+
+    def render(self, task: Task) -> Text:
+        """The estimate as ``h:mm:ss``."""
+        return Text(_duration(remaining_s(task.elapsed, task.completed, task.total)))
+
+
+def remaining_s(elapsed_s: float | None, completed: float, total: float | None) -> float | None:
+    """Seconds left at the mean pace so far (elapsed / completed × left); None before the
+    first completion."""
+    if not elapsed_s or not completed or total is None:
+        return None
+    return elapsed_s / completed * max(total - completed, 0.0)
+
+
+def _duration(seconds: float | None) -> str:
+    """``h:mm:ss``, or ``-:--:--`` for None."""
+    return "-:--:--" if seconds is None else str(timedelta(seconds=round(seconds)))
+
+
+def progress_bar(shown: bool) -> Progress:
+    """The progress display of a run, on stderr: text, bar, done/total, elapsed, time left."""
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        MeanTimeRemainingColumn(),
+    )
+    return Progress(*columns, console=Console(stderr=True), disable=not shown)
+
+
+def _log_line(task: Task, job: Job, outcomes: Mapping[str, str]) -> str:
+    """One line per finished trial where the display is not a terminal (a CI log)."""
+    left = _duration(remaining_s(task.elapsed, task.completed, task.total))
+    return (
+        f"[{int(task.completed)}/{int(task.total or 0)}] {job.name}: {outcomes[job.name]}, "
+        f"{left} left"
     )
 
 

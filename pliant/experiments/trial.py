@@ -63,6 +63,11 @@ CONVERGED_HOLD_S = 1.0  # ... if it stays there for this long [s]
 JOINT_LIMIT_TOLERANCE_RAD = 0.01  # a measured arm joint beyond its range by more is a failure
 UNSTABLE_SPEED = 20.0  # any joint faster than this [m/s, rad/s] means the simulation blew up
 
+V_D_RANGE_M_S = (0.001, 0.2)  # attractor speeds v_d a trial accepts [m/s]
+WINDOW_RANGE_S = (0.05, 5.0)  # SMA windows T_MA a trial accepts [s]
+TIME_LIMIT_MAX_S = 3600.0  # the longest simulated time a trial accepts [s]
+ENCODER_GEAR_RANGE = (1.0, 1e4)  # encoder gear ratios a trial accepts
+
 
 def initial_direction(tangent: np.ndarray, error_rad: float, roll_rad: float) -> np.ndarray:
     """d0 at ``error_rad`` from the true initial tangent, tilted towards ``roll_rad``.
@@ -95,7 +100,7 @@ class TrialSpec:
             error and roll above.
         method: a name in :data:`pliant.experiments.methods.METHODS` (default "gated", ours).
         project: eq. (3) on or off; None takes the method's own setting.
-        seed: sensor noise seed.
+        seed: sensor noise seed, an integer >= 0.
         goal: opening that counts as opened [m or rad], up to the end stop; None = the
             mechanism's own (:func:`pliant.sim.mechanisms.goal`: 90 % of a drawer's travel,
             80° for a door, unless its spec says otherwise).
@@ -125,8 +130,8 @@ class TrialSpec:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "v_d_m_s", checks.real("v_d_m_s", self.v_d_m_s, 0.001, 0.2))
-        set_(self, "window_s", checks.real("window_s", self.window_s, 0.05, 5.0))
+        set_(self, "v_d_m_s", checks.real("v_d_m_s", self.v_d_m_s, *V_D_RANGE_M_S))
+        set_(self, "window_s", checks.real("window_s", self.window_s, *WINDOW_RANGE_S))
         error = checks.real("d0_error_rad", self.d0_error_rad, 0.0, math.pi / 2)
         if error == math.pi / 2:  # d0 would be across the path, in neither hemisphere
             raise ParameterError(f"d0_error_rad must be in [0, π/2), got {self.d0_error_rad!r}")
@@ -140,6 +145,9 @@ class TrialSpec:
             raise ParameterError(
                 f"approach must be one of {', '.join(APPROACHES)} or auto, got {self.approach!r}"
             )
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
         chosen = method(self.method)
         if self.project is None:
             set_(self, "project", chosen.project)
@@ -152,8 +160,9 @@ class TrialSpec:
         if self.time_limit_s is None:
             path = goal if prismatic else goal * self.mechanism.path_radius_m
             set_(self, "time_limit_s", 2.0 * path / self.v_d_m_s + 20.0)
-        set_(self, "time_limit_s", checks.positive("time_limit_s", self.time_limit_s, 3600.0))
-        gear = checks.real("encoder_gear_ratio", self.encoder_gear_ratio, 1.0, 1e4)
+        limit = checks.positive("time_limit_s", self.time_limit_s, TIME_LIMIT_MAX_S)
+        set_(self, "time_limit_s", limit)
+        gear = checks.real("encoder_gear_ratio", self.encoder_gear_ratio, *ENCODER_GEAR_RANGE)
         set_(self, "encoder_gear_ratio", gear)
 
     def describe(self) -> dict[str, Any]:

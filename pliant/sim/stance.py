@@ -78,6 +78,13 @@ class Stance(NamedTuple):
     R_handle_grasp: np.ndarray  # (3, 3) the grasp frame in the handle frame
 
 
+PLACEMENT_OFFSET_M = 0.3
+"""The largest forward or lateral offset of a :class:`Placement` [m]."""
+
+PLACEMENT_YAW_RAD = math.pi / 4
+"""The largest extra heading of a :class:`Placement` [rad]."""
+
+
 @dataclass(frozen=True, eq=False)
 class Placement:
     """Where the robot stands, relative to the nominal stance in front of the handle.
@@ -96,9 +103,10 @@ class Placement:
     yaw_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "forward_m", checks.real("forward_m", self.forward_m, -0.3, 0.3))
-        object.__setattr__(self, "lateral_m", checks.real("lateral_m", self.lateral_m, -0.3, 0.3))
-        lim = math.pi / 4
+        lim = PLACEMENT_OFFSET_M
+        object.__setattr__(self, "forward_m", checks.real("forward_m", self.forward_m, -lim, lim))
+        object.__setattr__(self, "lateral_m", checks.real("lateral_m", self.lateral_m, -lim, lim))
+        lim = PLACEMENT_YAW_RAD
         object.__setattr__(self, "yaw_rad", checks.real("yaw_rad", self.yaw_rad, -lim, lim))
 
 

@@ -27,6 +27,7 @@ from pliant.experiments.runner import (
     Plan,
     RunnerError,
     execute_trial,
+    remaining_s,
     run_trials,
 )
 from pliant.experiments.trial import TrialResult, TrialSpec
@@ -329,6 +330,32 @@ def test_the_plan_is_written_once_the_journal_is_known_to_belong_to_the_run(
     report = run_trials(jobs, folder, workers=1, progress=False, plan=Plan(path, {"run": 3}))
     assert report["ran"] == [] and len(seen) == 2
     assert journal.read_json(path) == {"run": 3}  # written even if nothing is left to run
+
+
+# ----------------------------------------------------------------------------- progress
+
+
+def test_where_stderr_is_not_a_terminal_each_finished_trial_is_a_line(
+    tmp_path: Path, stubbed: list[TrialSpec], capsys: pytest.CaptureFixture
+) -> None:
+    run_trials([job("a", short())], tmp_path, workers=1, progress=True, label="smoke")
+    captured = capsys.readouterr()
+    assert captured.out == ""  # progress is not a result: stdout stays for those
+    assert "[1/1] a: timeout, 0:00:00 left" in captured.err
+    assert "smoke: 1 trial," in captured.err and "1 trials" not in captured.err
+    run_trials([job(f"b{k}", short(seed=k)) for k in range(2)], tmp_path, 1, True, "smoke")
+    assert "smoke: 2 trials," in capsys.readouterr().err
+
+
+def test_the_time_left_is_the_mean_pace_and_does_not_jump() -> None:
+    """Two workers, 20 trials of 10 s: pairs end 50 ms apart. From the second trial on, the
+    predicted end stays within 40 % of the true one (100 s); the pace of the last updates
+    (rich's own column) said 1 s left after the second trial, 85 s after the third."""
+    ends = sorted([10.0 * k for k in range(1, 11)] + [10.0 * k + 0.05 for k in range(1, 11)])
+    assert remaining_s(0.0, 0, 20) is None and remaining_s(5.0, 0, 20) is None
+    predicted = [t + remaining_s(t, done, 20) for done, t in enumerate(ends, start=1)]
+    assert all(0.75 * 100.05 <= end <= 1.4 * 100.05 for end in predicted[1:]), predicted
+    assert predicted[-1] == ends[-1]  # nothing left at the end
 
 
 # ----------------------------------------------------------------------------- worker pool

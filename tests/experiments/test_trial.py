@@ -81,6 +81,9 @@ METRICS = {
         ("approach", "sideways"),
         ("approach", "FRONT"),
         ("approach", None),
+        ("seed", -1),
+        ("seed", 1.5),
+        ("seed", True),
     ],
 )
 def test_a_bad_spec_raises_naming_the_field(field: str, value: object) -> None:
