@@ -1,81 +1,25 @@
-"""Tests of the pliant command line (typer's CliRunner): help, errors, a short run."""
+"""Tests of pliant.cli.trial: pliant run, its options, exit codes, progress, video, JSON."""
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 import math
-import os
-import re
-import sys
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 import pytest
 from rich.console import Console
-from typer.testing import CliRunner
 
 from pliant import cli
 from pliant.cli import common as cli_common
-from pliant.cli import experiments as cli_experiments
 from pliant.cli import trial as cli_trial
-from pliant.experiments.families import FAMILIES
-from pliant.experiments.methods import METHODS
-from pliant.experiments.protocol import paper_protocol
-from pliant.experiments.suites import SUITES
 from pliant.experiments.trial import TrialResult, TrialSpec
-from pliant.sim.mechanisms import PRESETS, load_mechanism
-from pliant.sim.stance import APPROACHES, CONSTRAINTS, PlacementError
+from pliant.sim.mechanisms import load_mechanism
+from pliant.sim.stance import CONSTRAINTS, PlacementError
 from pliant.sim.world import World
-
-runner = CliRunner()
-
-
-@pytest.mark.parametrize("command", [[], ["run"], ["reproduce"], ["figures"], ["view"]])
-def test_help(command: list[str]) -> None:
-    result = runner.invoke(cli.app, [*command, "--help"])
-    assert result.exit_code == 0, result.output
-    assert "Usage" in result.output
-
-
-def one_line_error(result) -> str:
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ")
-    return lines[0]
-
-
-def test_unknown_preset_exits_2_with_one_line() -> None:
-    result = runner.invoke(cli.app, ["run", "wardrobe"])
-    assert result.exit_code == 2
-    assert "unknown preset 'wardrobe'" in one_line_error(result)
-
-
-def test_missing_toml_exits_2(tmp_path: Path) -> None:
-    result = runner.invoke(cli.app, ["run", str(tmp_path / "none.toml")])
-    assert result.exit_code == 2
-    assert "no such file" in one_line_error(result)
-
-
-def test_bad_toml_exits_2_naming_the_key(tmp_path: Path) -> None:
-    path = tmp_path / "door.toml"
-    path.write_text('type = "prismatic"\nflavour = 1\n')
-    result = runner.invoke(cli.app, ["run", str(path)])
-    assert result.exit_code == 2
-    assert "unknown key 'flavour'" in one_line_error(result)
-
-
-def main_exit(args: list[str], capsys: pytest.CaptureFixture, monkeypatch) -> tuple[int, str]:
-    """``pliant ARGS`` through the console entry point: its exit code and its one error line
-    (typer's usage errors included, as a user sees them)."""
-    monkeypatch.setattr(sys, "argv", ["pliant", *args])
-    with pytest.raises(SystemExit) as exited:
-        cli.main()
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), lines
-    return int(exited.value.code), lines[0]
+from tests.cli.helpers import main_exit, one_line_error, opened_result, runner
 
 
 def test_out_of_range_v_d_exits_2_naming_the_flag(capsys, monkeypatch) -> None:
@@ -97,55 +41,6 @@ def test_run_writes_result_and_series(tmp_path: Path) -> None:
     assert data["spec"]["v_d_m_s"] == 0.04 and data["spec"]["time_limit_s"] == 0.3
     assert (out / "series.npz").is_file()
     assert "timeout" in result.stdout
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="display check is Linux's")
-def test_view_without_display_exits_1(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    result = runner.invoke(cli.app, ["view", "drawer"])
-    assert result.exit_code == 1
-    assert "no display" in one_line_error(result)
-
-
-def test_reproduce_runs_summarizes_and_makes_figures(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    def short_protocol(trials: int, seed: int):
-        return [
-            (device, dataclasses.replace(spec, time_limit_s=0.2))
-            for device, spec in paper_protocol(trials, seed)[:: 3 * trials]
-        ]
-
-    made: list[Path] = []
-    monkeypatch.setattr(cli_experiments, "paper_protocol", short_protocol)
-    monkeypatch.setattr(
-        cli_experiments, "_make_figures", lambda out, workers: made.append(out) or []
-    )
-    out = tmp_path / "repro"
-    args = ["reproduce", "--trials", "1", "--workers", "1", "--no-ablation", "--out", str(out)]
-    result = runner.invoke(cli.app, args)
-    assert result.exit_code == 0, result.output
-    assert "| drawer | 0/1 |" in result.stdout
-    assert json.loads((out / "summary.json").read_text())["protocol"]["trials_per_device"] == 1
-    assert made == [out]
-
-
-def test_console_entry_point_turns_usage_errors_into_one_line():
-    import subprocess
-    import sys
-
-    done = subprocess.run(
-        [sys.executable, "-m", "pliant", "run", "drawer", "--v-d", "abc"],
-        capture_output=True,
-        text=True,
-    )
-    assert done.returncode == 2
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:") and "--v-d" in lines[0]
-
-
-# ----------------------------------------------------------------------------- pliant run options
 
 
 def run_spec(tmp_path: Path, args: list[str]) -> dict:
@@ -281,14 +176,6 @@ def test_run_help_lists_the_new_options() -> None:
         assert flag in result.output, flag
 
 
-# ----------------------------------------------------------------------------- scripts and faults
-
-
-def opened_result(spec: TrialSpec) -> TrialResult:
-    """An opened trial without simulation, for tests of the command rather than the trial."""
-    return TrialResult("opened", "stub", 0.36, 0.36, 1.0, 1.0, 0.0, {}, {"t_s": np.zeros(1)})
-
-
 def test_a_trial_that_opens_exits_0_and_one_that_does_not_exits_3(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -297,40 +184,6 @@ def test_a_trial_that_opens_exits_0_and_one_that_does_not_exits_3(
     assert result.exit_code == 0, result.output
     assert json.loads((tmp_path / "ok" / "result.json").read_text())["outcome"] == "opened"
     assert cli_common.NOT_OPENED not in (0, 1, 2)  # distinct from success, crashes and bad input
-
-
-@pytest.mark.parametrize(
-    "args",
-    [
-        ["run", "drawer", "--out", "{blocked}/run"],
-        ["run", "drawer", "--video", "{blocked}/door.mp4"],
-        ["figures", "--out", "{blocked}/figures"],
-        ["reproduce", "--out", "{blocked}/reproduce"],
-        ["bench", "--suite", "smoke", "--out", "{blocked}/bench"],
-    ],
-)
-def test_an_unwritable_output_exits_2_before_any_work(
-    args: list[str], tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    blocked = tmp_path / "file"  # a file where a folder should be: no one can write under it
-    blocked.write_text("")
-
-    def no_work(*args: object, **kwargs: object) -> None:
-        raise AssertionError("the work started")
-
-    for module, name in (
-        (cli_trial, "run_trial"),
-        (cli_trial, "target_world"),
-        (cli_experiments, "run_protocol"),
-        (cli_experiments, "suite_trials"),
-        (cli_experiments, "_make_figures"),
-    ):
-        monkeypatch.setattr(module, name, no_work)
-    filled = [arg.replace("{blocked}", str(blocked)) for arg in args]
-    code, line = main_exit(filled, capsys, monkeypatch)
-    assert code == 2
-    flag = "--video" if "--video" in args else "--out"
-    assert line.startswith(f"error: {flag}: cannot write to {blocked}")
 
 
 class FakeRecorder:
@@ -375,27 +228,6 @@ def test_an_interrupted_video_is_deleted_not_left_looking_complete(
     assert not video.exists() and not (out / "result.json").exists()
 
 
-def test_h_is_help_and_version_prints_the_version(capsys, monkeypatch) -> None:
-    for args in (["-h"], ["run", "-h"], ["bench", "-h"]):
-        result = runner.invoke(cli.app, args)
-        assert result.exit_code == 0 and "Usage" in result.output, args
-    result = runner.invoke(cli.app, ["--version"])
-    assert result.exit_code == 0
-    assert re.fullmatch(r"pliant (\d+\.\d+\.\d+\S*|\(not installed: no version\))\n", result.stdout)
-
-
-def test_list_names_every_preset_method_suite_family_and_approach() -> None:
-    result = runner.invoke(cli.app, ["list"])
-    assert result.exit_code == 0
-    for name in [*PRESETS, *METHODS, *SUITES, *FAMILIES, *APPROACHES]:
-        assert name in result.stdout, name
-    result = runner.invoke(cli.app, ["list", "--json"])
-    data = json.loads(result.stdout)
-    assert list(data["presets"]) == list(PRESETS) and list(data["methods"]) == list(METHODS)
-    assert list(data["suites"]) == list(SUITES) and data["families"] == list(FAMILIES)
-    assert data["approaches"] == [*APPROACHES, "auto"]
-
-
 def test_run_json_prints_result_json_alone_on_stdout(tmp_path: Path) -> None:
     out = tmp_path / "run"
     args = ["run", "drawer", "--time-limit", "0.2", "--out", str(out), "--json"]
@@ -424,14 +256,3 @@ def test_a_single_trial_shows_its_simulated_time_on_a_terminal(
     assert result.exit_code == 0, result.output
     assert "s simulated" in screen.getvalue() and "running drawer" in screen.getvalue()
     assert len(seen) == 301
-
-
-def test_figures_takes_workers_and_defaults_to_at_most_4(monkeypatch, tmp_path: Path) -> None:
-    made: list[tuple[Path, int]] = []
-    monkeypatch.setattr(
-        cli_experiments, "_make_figures", lambda out, workers: made.append((out, workers))
-    )
-    for extra in (["--workers", "1"], []):
-        assert runner.invoke(cli.app, ["figures", "--out", str(tmp_path), *extra]).exit_code == 0
-    assert made == [(tmp_path, 1), (tmp_path, min(4, os.cpu_count() or 1))]
-    assert runner.invoke(cli.app, ["figures", "--workers", "0"]).exit_code == 2
