@@ -106,7 +106,7 @@ def _run_shown(target: str, spec: TrialSpec, world: World, video: Path | None) -
     description = f"running {target}" + (f", recording {video}" if video is not None else "")
     if not common.progress_console.is_terminal:
         common.progress_console.print(
-            f"{description} (up to {spec.time_limit_s:.0f} s simulated)", markup=False
+            f"{description} (up to {spec.time_limit_s:.1f} s simulated)", markup=False
         )
     columns = (
         TextColumn("{task.description}"),

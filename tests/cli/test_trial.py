@@ -235,7 +235,7 @@ def test_run_json_prints_result_json_alone_on_stdout(tmp_path: Path) -> None:
     assert result.exit_code == cli_common.NOT_OPENED
     assert json.loads(result.stdout) == json.loads((out / "result.json").read_text())
     # stderr is not a terminal here: the start of the trial is one line there, for CI logs
-    assert "running drawer (up to 0 s simulated)" in result.stderr
+    assert "running drawer (up to 0.2 s simulated)" in result.stderr
 
 
 def test_a_single_trial_shows_its_simulated_time_on_a_terminal(
