@@ -64,10 +64,21 @@ def _vector_option(flag: str, text: str) -> list[float]:
 
 
 def _goal_option(mechanism: Mechanism, goal: float | None) -> float | None:
-    """``--goal`` in joint units: metres for a slide, degrees (converted) for a hinge."""
-    if goal is None or isinstance(mechanism, Prismatic):
-        return goal
-    return math.radians(goal)
+    """``--goal`` in joint units: metres for a slide, degrees (converted) for a hinge.
+
+    Checked here against the end stop in the units typed (``--goal 110`` on a 100° door is
+    refused in degrees, not in radians); one line and exit 2 otherwise.
+    """
+    if goal is None:
+        return None
+    if isinstance(mechanism, Prismatic):
+        value, end, shown, unit = goal, mechanism.travel_m, mechanism.travel_m, "m"
+    else:
+        end = mechanism.opening_range_rad
+        value, shown, unit = math.radians(goal), math.degrees(end), "°"
+    if not 0.0 < value <= end:
+        fail(f"--goal must be in (0, {shown:.4g}] {unit} for this mechanism, got {goal:g}", 2)
+    return value
 
 
 Tick = Callable[[int, World], None]

@@ -112,7 +112,8 @@ def test_an_explicit_d0_and_a_hinge_goal_in_degrees_reach_the_spec(tmp_path: Pat
         (["--d0", "a,b,c"], "--d0 must be three numbers"),
         (["--d0", "0,0,0"], "d0 must be a non-zero vector"),
         (["--approach", "sideways"], "approach must be one of front, above, below, side or auto"),
-        (["--goal", "0.5"], "goal must be in (0, 0.4]"),  # beyond the drawer's end stop
+        # beyond the drawer's end stop, in its units
+        (["--goal", "0.5"], "--goal must be in (0, 0.4] m for this mechanism, got 0.5"),
         (["--forward", "0.5"], "'--forward'"),
         (["--lateral", "-0.4"], "'--lateral'"),
         (["--yaw-deg", "60"], "'--yaw-deg'"),
@@ -132,9 +133,9 @@ def test_a_bad_run_option_exits_2_with_one_line_naming_the_flag(
 
 
 def test_a_hinge_goal_beyond_the_end_stop_exits_2() -> None:
-    result = runner.invoke(cli.app, ["run", "microwave_door", "--goal", "110"])  # range 100°
+    result = runner.invoke(cli.app, ["run", "microwave_door", "--goal", "110"])  # range 100.3°
     assert result.exit_code == 2
-    assert "goal must be in" in one_line_error(result)
+    assert "--goal must be in (0, 100.3] ° for this mechanism, got 110" in one_line_error(result)
 
 
 def test_a_set_up_that_cannot_be_reached_exits_2_naming_the_constraint(tmp_path: Path) -> None:
