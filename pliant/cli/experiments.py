@@ -70,10 +70,10 @@ def reproduce(
     after an interruption.
     """
     started = time.perf_counter()
-    writable("--out", out)
     try:
         protocol = paper_protocol(trials, seed)
         ablation_trials = projection_ablation(seed) if ablation else []
+        writable("--out", out)  # once the input is known good, before the trials
         run_protocol(protocol, out, workers, description=protocol_description(trials, seed))
         if ablation_trials:
             run_protocol(
@@ -159,12 +159,12 @@ def bench(
 
     started = time.perf_counter()
     out = out if out is not None else Path("results/bench") / suite
-    writable("--out", out)
     try:
         names = None if methods is None else [name.strip() for name in methods.split(",")]
         chosen = benchmark.method_names(names)
         picked = None if families is None else [name.strip() for name in families.split(",")]
         suite_def(suite)  # a bad name fails here, before any output
+        writable("--out", out)  # once the input is known good, before drawing the suite
         drawing = f"drawing suite {suite} (a World per trial, to check its reach)"
         if not common.progress_console.is_terminal:
             progress(drawing)

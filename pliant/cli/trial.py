@@ -309,12 +309,12 @@ def run(
         )
     except ValueError as error:  # ParameterError included
         fail(str(error), 2)
-    writable("--out", out)
+    world = target_world(spec)
+    writable("--out", out)  # once the input is known good, before the trial
     if video is not None:
         if video.is_dir():
             fail(f"--video: {video} is a directory; give the MP4 file to write", 2)
         writable("--video", video.parent)
-    world = target_world(spec)
     try:
         result = _run_shown(target, spec, world, video)
     except KeyboardInterrupt:

@@ -36,7 +36,7 @@ def test_bad_toml_exits_2_naming_the_key(tmp_path: Path) -> None:
     "args",
     [
         ["run", "drawer", "--out", "{blocked}/run"],
-        ["run", "drawer", "--video", "{blocked}/door.mp4"],
+        ["run", "drawer", "--out", "{tmp}/run", "--video", "{blocked}/door.mp4"],
         ["figures", "--out", "{blocked}/figures"],
         ["reproduce", "--out", "{blocked}/reproduce"],
         ["bench", "--suite", "smoke", "--out", "{blocked}/bench"],
@@ -53,14 +53,31 @@ def test_an_unwritable_output_exits_2_before_any_work(
 
     for module, name in (
         (cli_trial, "run_trial"),
-        (cli_trial, "target_world"),
         (cli_experiments, "run_protocol"),
         (cli_experiments, "suite_trials"),
         (cli_experiments, "_make_figures"),
     ):
         monkeypatch.setattr(module, name, no_work)
-    filled = [arg.replace("{blocked}", str(blocked)) for arg in args]
+    filled = [arg.format(blocked=blocked, tmp=tmp_path) for arg in args]
     code, line = main_exit(filled, capsys, monkeypatch)
     assert code == 2
     flag = "--video" if "--video" in args else "--out"
     assert line.startswith(f"error: {flag}: cannot write to {blocked}")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "drawer", "--approach", "side"],  # a set-up the drawer does not offer
+        ["bench", "--suite", "huge"],
+        ["bench", "--suite", "smoke", "--methods", "nope"],
+        ["reproduce", "--seed", "-1"],
+    ],
+)
+def test_bad_input_creates_no_output_folder(
+    args: list[str], tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "out"
+    code, _ = main_exit([*args, "--out", str(out)], capsys, monkeypatch)
+    assert code == 2
+    assert not out.exists()
