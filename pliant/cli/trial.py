@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Annotated
 
@@ -23,6 +24,7 @@ from pliant.cli.common import (
     target_world,
     writable,
 )
+from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.methods import METHODS
 from pliant.experiments.trial import (
@@ -286,7 +288,7 @@ def run(
     a joint on its limit, touching something or with the arm too close to the body exits 2
     with the constraint that failed. Exits 0 when the mechanism opened, 3 when the trial ran
     but it did not (the results are written either way), 130 when interrupted (nothing
-    written, the video deleted).
+    written, the video deleted). A second run into the same OUT while one runs is refused.
     """
     mechanism = load_target(target)
     try:
@@ -315,13 +317,19 @@ def run(
         if video.is_dir():
             fail(f"--video: {video} is a directory; give the MP4 file to write", 2)
         writable("--video", video.parent)
-    try:
-        result = _run_shown(target, spec, world, video)
-    except KeyboardInterrupt:
-        fail("interrupted: nothing written" + (f", {video} deleted" if video else ""), INTERRUPTED)
-    record = {"target": target, "spec": spec.describe(), **result.summary()}
-    journal.write_json(out / "result.json", record)
-    result.save_series(out / "series.npz")
+    with ExitStack() as held:
+        try:  # two runs into one --out would mix their result.json and series.npz
+            held.enter_context(journal.locked(out))
+        except ParameterError as error:
+            fail(str(error), 2)
+        try:
+            result = _run_shown(target, spec, world, video)
+        except KeyboardInterrupt:
+            deleted = f", {video} deleted" if video else ""
+            fail(f"interrupted: nothing written{deleted}", INTERRUPTED)
+        record = {"target": target, "spec": spec.describe(), **result.summary()}
+        journal.write_json(out / "result.json", record)
+        result.save_series(out / "series.npz")
     if json_output:
         print_json(record)
     else:

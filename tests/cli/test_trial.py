@@ -15,6 +15,7 @@ from rich.console import Console
 from pliant import cli
 from pliant.cli import common as cli_common
 from pliant.cli import trial as cli_trial
+from pliant.experiments import journal
 from pliant.experiments.trial import TrialResult, TrialSpec
 from pliant.sim.mechanisms import load_mechanism
 from pliant.sim.stance import CONSTRAINTS, PlacementError
@@ -257,3 +258,16 @@ def test_a_single_trial_shows_its_simulated_time_on_a_terminal(
     assert result.exit_code == 0, result.output
     assert "s simulated" in screen.getvalue() and "running drawer" in screen.getvalue()
     assert len(seen) == 301
+
+
+def test_a_second_run_into_the_same_out_is_refused_while_one_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "run"
+    monkeypatch.setattr(cli_trial, "run_trial", lambda spec, world, on_tick: opened_result(spec))
+    with journal.locked(out):  # the other run, still going
+        result = runner.invoke(cli.app, ["run", "drawer", "--out", str(out)])
+    assert result.exit_code == 2
+    assert "is in use by another run" in one_line_error(result)
+    assert not (out / "result.json").exists()
+    assert runner.invoke(cli.app, ["run", "drawer", "--out", str(out)]).exit_code == 0
