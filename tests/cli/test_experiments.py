@@ -36,6 +36,9 @@ def test_reproduce_runs_summarizes_and_makes_figures(
     assert "| drawer | 0/1 |" in result.stdout
     assert json.loads((out / "summary.json").read_text())["protocol"]["trials_per_device"] == 1
     assert made == [out]
+    again = runner.invoke(cli.app, [*args, "--json", "--no-figures"])  # resumed: nothing runs
+    assert again.exit_code == 0, again.output
+    assert json.loads(again.stdout) == json.loads((out / "summary.json").read_text())
 
 
 def test_figures_takes_workers_and_defaults_to_at_most_4(monkeypatch, tmp_path: Path) -> None:
