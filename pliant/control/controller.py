@@ -120,12 +120,15 @@ class WholeBodyController:
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
         self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))
+        self._base_heading_rad: float | None = None  # the yaw the base follow keeps (reset)
 
     def reset(self, q: np.ndarray, wrench_sensor: np.ndarray) -> None:
         """Start at rest at ``q`` (n,), taring the F/T sensor with ``wrench_sensor`` (6,).
 
         Call it with the hand at rest and no contact force expected other than the tool's
-        weight (the tare keeps what the tool-gravity model does not explain as bias).
+        weight (the tare keeps what the tool-gravity model does not explain as bias). With a
+        mobile base, the base follow keeps the base's heading at ``q`` (as the set-up placed
+        it, facing the device) for the whole run.
         """
         q = np.asarray(q, dtype=float)
         hand = self.kinematics.evaluate(q)
@@ -133,6 +136,7 @@ class WholeBodyController:
         self.operator.conditioner.tare(wrench_sensor, hand.R_world_hand @ self._R_hand_sensor)
         self.supervisor.reset()
         self.joint_pd.reset(q[self._n_base :])
+        self._base_heading_rad = float(q[2]) if self._n_base else None
 
     def step(
         self,
@@ -195,7 +199,7 @@ class WholeBodyController:
                     )
                 near_arm = arm_obstacle_distances(arm_proximity, self.kinematics, q)
                 obstacles = merge_distances(obstacles, near_arm)
-        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, obstacles)
+        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, obstacles, self._base_heading_rad)
         tau = pd.step(dt, ik.qdot[nb:], q[nb:], qdot[nb:], tau_ff)
         return ControlOutput(tau, ik.qdot[:nb], ik.qdot, op, state, ik)
 

@@ -13,9 +13,12 @@ Per tick, with ``J = J_world`` (6, n), ``W = diag(joint_weights)``:
    ``limit_margin_rad`` to a position limit, clipped to ``±q̇_max / 2`` so that a large posture
    error alone cannot use up the speed budget of step 5 (and slow the task down). With
    ``hand_in_base_m`` (the platform control of Sec. II-D), the base's entries pull the base
-   towards the pose that puts the hand at that place of the base frame, ``k_b`` times the
-   error: the base keeps the arm's reach as the hand travels, and the arm, projected into the
-   task's null space, keeps the hand where it is.
+   towards the pose that puts the hand at that place of the base frame with the base at a
+   given heading (the one it had at the start), ``k_b`` times the error: the base keeps the
+   arm's reach as the hand travels, and the arm, projected into the task's null space, keeps
+   the hand where it is. The heading is held rather than turned to face the hand: every base
+   pose on the circle about the hand that faces it keeps the hand at ``hand_in_base_m``, and
+   on that circle the other null-space terms would drift the base round the hand.
 2. **Weighted damped least squares** with the null space folded in (one 6×6 inverse)::
 
        J⁺ = W⁻¹Jᵀ (J W⁻¹ Jᵀ + λ² I)⁻¹,   q̇ = q̇₀ + J⁺ (ẋ − J q̇₀)
@@ -281,11 +284,11 @@ class WholeBodyIK:
         )
         self._null_clip = (-0.5 * qdot_max, 0.5 * qdot_max)  # (n,) each, the clip of q̇₀
         follow = params.hand_in_base_m
-        # (x_b, y_b, atan2(y_b, x_b), k_b) of the base follow, or None
+        # (x_b, y_b, k_b) of the base follow, or None
         self._follow = (
             None
             if follow is None or params.base_follow_gain_1_s == 0.0
-            else (*follow.tolist(), math.atan2(follow[1], follow[0]), params.base_follow_gain_1_s)
+            else (*follow.tolist(), params.base_follow_gain_1_s)
         )
         self.collision = (
             None if params.collision is None else CollisionAvoidanceLimit(params.collision)
@@ -307,6 +310,7 @@ class WholeBodyIK:
         dt: float,
         distances: Distances | None = None,
         obstacles: Distances | None = None,
+        base_heading_rad: float | None = None,
     ) -> IKSolution:
         """Joint velocities that realise the hand ``twist`` within all limits (Sec. II-B, II-D).
 
@@ -322,6 +326,8 @@ class WholeBodyIK:
                 (:func:`pliant.control.limits.base_obstacle_distances`,
                 :func:`~pliant.control.limits.arm_obstacle_distances`; used when
                 ``params.obstacles`` is set; None: nothing near).
+            base_heading_rad: the yaw the base follow keeps [rad] (e.g. the base's at the
+                start); None: the current yaw (the follow does not turn the base).
 
         Returns:
             ``q̇`` (n,) with ``q_lower ≤ q + q̇ dt ≤ q_upper`` (when ``q`` is within limits; a
@@ -367,7 +373,7 @@ class WholeBodyIK:
                 v = null_max
             qdot_0_list.append(v)
         if self._follow is not None:
-            self._base_follow(kin, q_list, qdot_0_list)
+            self._base_follow(kin, q_list, qdot_0_list, base_heading_rad)
         qdot_0 = np.array(qdot_0_list)  # (n,)
         if repulsion is not None:
             qdot_0 = np.clip(qdot_0 + repulsion, *self._null_clip)
@@ -413,20 +419,23 @@ class WholeBodyIK:
             qdot *= scale
         return IKSolution(qdot, scale, saturated, J.dot(qdot) - twist, active_rows)
 
-    def _base_follow(self, kin: HandKinematics, q: list[float], qdot_0: list[float]) -> None:
+    def _base_follow(
+        self, kin: HandKinematics, q: list[float], qdot_0: list[float], heading: float | None
+    ) -> None:
         """Step 1, platform control: add the base's follow rates to ``q̇₀``, in place.
 
         The base moves towards the pose that puts the hand at ``hand_in_base_m`` (position
-        ``p_hand − R(ψ) h``, heading facing the hand as at ``h``) at ``k_b`` times the error,
+        ``p_hand − R(ψ) h``, yaw ``heading``; None: the current yaw) at ``k_b`` times the error,
         within the clip of ``q̇₀``; projected into the null space, the arm compensates, so the
         hand does not move and the arm keeps its reach.
         """
-        hx, hy, h_angle, gain = self._follow
+        hx, hy, gain = self._follow
         x, y, yaw = q[:3]
         px, py = kin.p_world_hand[:2].tolist()
         c, s = math.cos(yaw), math.sin(yaw)
-        heading_error = math.atan2(py - y, px - x) - h_angle - yaw
-        heading_error = math.atan2(math.sin(heading_error), math.cos(heading_error))
+        heading_error = 0.0
+        if heading is not None:
+            heading_error = math.remainder(heading - yaw, math.tau)  # wrapped to [−π, π]
         rates = (
             gain * (px - c * hx + s * hy - x),
             gain * (py - s * hx - c * hy - y),

@@ -459,7 +459,8 @@ def test_base_follow_and_repulsion_never_move_the_hand(base, offset, shift, row,
     N = np.eye(10) - np.linalg.pinv(kin.J_world) @ kin.J_world  # (10, 10)
     assume(np.linalg.norm(N @ row) > 0.3 * np.linalg.norm(row))
     params = dataclasses.replace(NULL_ONLY, hand_in_base_m=target, collision=COLLISION)
-    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT, fake_pairs([d], [row]))
+    pairs = fake_pairs([d], [row])
+    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT, pairs, base_heading_rad=q[2] + 0.3)
     assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
     assert np.linalg.norm(sol.qdot[:3]) > 1e-3  # the base moves
     assert not sol.saturated.any()
@@ -519,18 +520,21 @@ def test_base_follow_brings_the_hand_to_its_place_in_the_base_frame(posture_gain
     np.testing.assert_allclose(rest, q0, atol=1e-12)
 
 
-def test_base_follow_turns_the_base_towards_the_hand():
-    """Only a heading error: the base turns about the hand, which stays put."""
+def test_base_follow_turns_the_base_to_the_heading_it_keeps():
+    """Only a heading error: the base turns towards ``base_heading_rad`` about the hand, which
+    stays put; without a heading the follow does not turn it."""
     q = Q_COMFORT.copy()
-    place = hand_in_base(q)
-    angle = 0.3
-    target = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
-    params = dataclasses.replace(NULL_ONLY, hand_in_base_m=target @ place)
+    params = dataclasses.replace(NULL_ONLY, hand_in_base_m=hand_in_base(q))
     kin = ROBOT.evaluate(q)
-    sol = WholeBodyIK(params).solve(kin, q, np.zeros(6), DT)
-    # The hand must appear 0.3 rad further left: the base turns right (ψ̇ < 0).
-    assert sol.qdot[2] < -0.05
-    assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
+    ik = WholeBodyIK(params)
+    for error, sign in ((0.3, 1.0), (-0.3, -1.0), (math.tau - 0.3, -1.0)):  # wrapped to ±π
+        sol = ik.solve(kin, q, np.zeros(6), DT, base_heading_rad=q[2] + error)
+        assert sign * sol.qdot[2] > 0.05
+        assert np.linalg.norm(kin.J_world @ sol.qdot) < 1e-6
+    held = ik.solve(kin, q, np.zeros(6), DT, base_heading_rad=q[2])
+    free = ik.solve(kin, q, np.zeros(6), DT)
+    np.testing.assert_allclose(held.qdot, free.qdot, atol=1e-12)
+    assert abs(free.qdot[2]) < 1e-9  # at its place, no heading: nothing turns the base
 
 
 # --- inequality rows (self-collision damper) -------------------------------------------------
