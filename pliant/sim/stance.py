@@ -32,8 +32,14 @@ PLACEMENT_ATTEMPTS = 8
 """Initial guesses tried by the set-up IK: the ready posture, then seeded random ones."""
 
 
-APPROACHES = ("front", "above", "below", "side")
+APPROACHES = ("front", "above", "below", "side", "oblique")
 """The ways the hand may come to the handle, in the order ``auto`` tries them."""
+
+OBLIQUE_RAD = (math.pi / 6.0, math.pi / 3.0)
+"""The ``oblique`` approaches: the front one turned about the bar by ± these angles [rad]. An
+oven door's bar turns 80° about itself as the door falls open: grasped from the front the hand
+ends pointing up from under the leaf, near the floor; grasped from above-front it ends
+pointing forward-up."""
 
 START_CLEARANCE_M = 0.02
 """Least distance between the arm and the robot's base, column or torso at the start [m]."""
@@ -126,7 +132,8 @@ def approach_directions(R_handle: np.ndarray, approach: str) -> list[np.ndarray]
     The handle frame ``R_handle`` (3, 3) has x into the device front and z along the bar.
     ``front``: along x; ``above`` / ``below``: world down / up, made perpendicular to the bar
     (none for a vertical bar); ``side``: along the front, both ways (``±y``, horizontal enough
-    only). Approaches steeper than 60° from what they name are left out.
+    only); ``oblique``: x turned about the bar by ± each of :data:`OBLIQUE_RAD` (between front
+    and above, below or a side). Approaches steeper than 60° from what they name are left out.
     """
     x_h, y_h, bar = R_handle[:, 0], R_handle[:, 1], R_handle[:, 2]
     if approach == "front":
@@ -138,6 +145,12 @@ def approach_directions(R_handle: np.ndarray, approach: str) -> list[np.ndarray]
         return [a / norm] if norm >= 0.5 else []
     if approach == "side":
         return [sign * y_h for sign in (1.0, -1.0) if math.hypot(*y_h[:2]) >= 0.5]
+    if approach == "oblique":
+        return [
+            math.cos(angle) * x_h + sign * math.sin(angle) * y_h
+            for angle in OBLIQUE_RAD
+            for sign in (1.0, -1.0)
+        ]
     raise ParameterError(
         f"approach must be one of {', '.join(APPROACHES)} or auto, got {approach!r}"
     )
@@ -155,6 +168,7 @@ class _Candidate(NamedTuple):
     score: float  # the start's smallest margin: joint range fraction or clearance / cap
     failure: PlacementError | None  # why it is not a valid start (None: it is)
     follows: bool = True  # the grasp could be posed along the path to the goal, touching nothing
+    waypoints: int = 0  # how many waypoints of that path it could be posed at, in turn
 
 
 def stance(
@@ -234,13 +248,13 @@ def stance(
     if valid:
         # The first approach (in the order of APPROACHES) whose best grasp keeps a comfortable
         # margin, else the best of all: a person grasps from the front when it works.
-        # Starts whose grasp cannot follow the handle to the goal come last, by their start's
-        # margin.
+        # Starts whose grasp cannot follow the handle to the goal come last, by how far along
+        # the path it could be posed, then by their start's margin.
         good = [c for c in valid if c.follows and c.score >= COMFORTABLE_MARGIN]
         if good:
             first = min(names.index(c.approach) for c in good)
             good = [c for c in good if names.index(c.approach) == first]
-        best = max(good or valid, key=lambda c: (c.follows, c.score))
+        best = max(good or valid, key=lambda c: (c.follows, c.waypoints, c.score))
         return Stance(best.q, best.approach, R_handle.T @ best.R_world_grasp)
     if not tried:
         raise PlacementError(
@@ -287,7 +301,7 @@ def _along_the_path(
     with_base = np.r_[True, True, False, [True] * N_ARM]
     R_handle_grasp = R_handle.T @ candidate.R_world_grasp
     q, score = candidate.q, candidate.score
-    for waypoint in path:
+    for passed, waypoint in enumerate(path):
         target = (waypoint.p_world_handle, waypoint.R_world_handle @ R_handle_grasp)
         data.qpos[:] = waypoint.qpos
         for free, line in ((arm_only, None), (with_base, side[:2])):
@@ -301,13 +315,13 @@ def _along_the_path(
             if not contacts.contacts(data, ignored=moving):
                 break
         else:
-            return candidate._replace(follows=False)
+            return candidate._replace(follows=False, waypoints=passed)
         q = posed
         arm = q[N_BASE:]
         margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
         clearance = contacts.self_clearance_m(data) / SELF_CLEARANCE_CAP_M
         score = min(score, margin, clearance)
-    return candidate._replace(score=score)
+    return candidate._replace(score=score, waypoints=len(path))
 
 
 def _unreached(
