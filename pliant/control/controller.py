@@ -127,8 +127,9 @@ class WholeBodyController:
 
         Call it with the hand at rest and no contact force expected other than the tool's
         weight (the tare keeps what the tool-gravity model does not explain as bias). With a
-        mobile base, the base follow keeps the base's heading at ``q`` (as the set-up placed
-        it, facing the device) for the whole run.
+        base follow, the base turns to face the hand at ``q`` as in its comfort posture
+        (:meth:`~pliant.control.ik.WholeBodyIK.facing_heading_rad`) and keeps that heading
+        for the whole run.
         """
         q = np.asarray(q, dtype=float)
         hand = self.kinematics.evaluate(q)
@@ -136,7 +137,7 @@ class WholeBodyController:
         self.operator.conditioner.tare(wrench_sensor, hand.R_world_hand @ self._R_hand_sensor)
         self.supervisor.reset()
         self.joint_pd.reset(q[self._n_base :])
-        self._base_heading_rad = float(q[2]) if self._n_base else None
+        self._base_heading_rad = self.ik.facing_heading_rad(q, hand.p_world_hand)
 
     def step(
         self,

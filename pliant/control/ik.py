@@ -14,7 +14,8 @@ Per tick, with ``J = J_world`` (6, n), ``W = diag(joint_weights)``:
    error alone cannot use up the speed budget of step 5 (and slow the task down). With
    ``hand_in_base_m`` (the platform control of Sec. II-D), the base's entries pull the base
    towards the pose that puts the hand at that place of the base frame with the base at a
-   given heading (the one it had at the start), ``k_b`` times the error: the base keeps the
+   given heading (the one that faced the hand at the start, :meth:`WholeBodyIK.
+   facing_heading_rad`), ``k_b`` times the error: the base keeps the
    arm's reach as the hand travels, and the arm, projected into the task's null space, keeps
    the hand where it is. The heading is held rather than turned to face the hand: every base
    pose on the circle about the hand that faces it keeps the hand at ``hand_in_base_m``, and
@@ -418,6 +419,19 @@ class WholeBodyIK:
             scale = 1.0 / ratio
             qdot *= scale
         return IKSolution(qdot, scale, saturated, J.dot(qdot) - twist, active_rows)
+
+    def facing_heading_rad(self, q: np.ndarray, p_world_hand: np.ndarray) -> float | None:
+        """The base yaw at which the base at ``q`` (n,) sees the hand at ``p_world_hand`` (3,)
+        [m] in the direction of ``hand_in_base_m`` [rad]; None without a base follow.
+
+        The heading for :meth:`solve`'s ``base_heading_rad`` at the start of a run: the base
+        turns to face the hand as in its comfort posture, then keeps that heading.
+        """
+        if self._follow is None:
+            return None
+        hx, hy, _ = self._follow
+        bearing = math.atan2(float(p_world_hand[1] - q[1]), float(p_world_hand[0] - q[0]))
+        return math.remainder(bearing - math.atan2(hy, hx), math.tau)
 
     def _base_follow(
         self, kin: HandKinematics, q: list[float], qdot_0: list[float], heading: float | None

@@ -22,12 +22,15 @@ from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices, load_rob
 from pliant.sim.stance import (
     APPROACHES,
     CONSTRAINTS,
+    OBLIQUE_RAD,
     PLACEMENT_MARGIN_RAD,
     START_CLEARANCE_M,
     Placement,
     PlacementError,
     Stance,
     _candidate,
+    approach_directions,
+    grasp_frame,
     pose_hand,
     rotation_error,
     stance,
@@ -284,7 +287,7 @@ def test_each_approach_holds_the_bar_with_x_along_it_and_z_along_the_bar(mech, a
 
 
 def test_auto_takes_the_first_approach_that_works_in_the_documented_order():
-    assert APPROACHES == ("front", "above", "below", "side")
+    assert APPROACHES == ("front", "above", "below", "side", "oblique")
     front = _stance(HIGH_DRAWER)[0]
     assert front.approach == "front"
     np.testing.assert_array_equal(front.q, _stance(HIGH_DRAWER, approach="front")[0].q)
@@ -295,6 +298,40 @@ def test_auto_takes_the_first_approach_that_works_in_the_documented_order():
     with pytest.raises(PlacementError) as error:
         _stance(cramped, approach="above")
     assert error.value.constraint == "contact"
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_oblique_approaches_turn_the_front_one_about_the_bar(seed):
+    """Each oblique direction is a unit vector across the bar, OBLIQUE_RAD from the front one,
+    both ways: the grasp frame stays a rotation with its z along the bar."""
+    Q, R = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    R_handle = Q * np.sign(np.diag(R)) * np.sign(np.linalg.det(Q * np.sign(np.diag(R))))
+    x_h, bar = R_handle[:, 0], R_handle[:, 2]
+    directions = approach_directions(R_handle, "oblique")
+    assert len(directions) == 2 * len(OBLIQUE_RAD)
+    angles = sorted(math.acos(float(np.clip(a @ x_h, -1.0, 1.0))) for a in directions)
+    np.testing.assert_allclose(angles, sorted(2 * OBLIQUE_RAD), atol=1e-12)
+    for a in directions:
+        assert np.linalg.norm(a) == pytest.approx(1.0, abs=1e-12)
+        assert abs(a @ bar) < 1e-12
+        R_grasp = grasp_frame(a, bar)
+        np.testing.assert_allclose(R_grasp.T @ R_grasp, np.eye(3), atol=1e-12)
+        assert np.linalg.det(R_grasp) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_low_oven_door_is_grasped_from_above_front():
+    """An oven door hinged 0.33 m up: grasped from the front, its handle turns 80° and ends
+    under the leaf with the hand pointing up from near the floor (the grasp cannot follow); from
+    above, the palm meets the oven's top panel. Knowing the goal, the world holds the bar
+    obliquely from above the front, and the hand ends pointing forward-up."""
+    oven = dataclasses.replace(
+        _oven_door(0.0), hinge_point_m=(0.80, 0.0, 0.33), handle_radius_m=0.33, goal_rad=1.396
+    )
+    world = World(oven, noise=None)
+    assert world.stance.approach == "oblique"
+    R_world_grasp = world.data.site_xmat[world.robot.grasp_site_id].reshape(3, 3)
+    assert R_world_grasp[2, 0] < -0.4  # the hand starts pointing down onto the bar
+    assert world.truth().collisions == ()
 
 
 def _oven_door(tilt):
