@@ -84,19 +84,29 @@ def constrained_dls(
     step 3 is applied per eigen-direction of ``J P``.
     """
     CW = C * weight_inv  # (k, n) C W⁻¹
-    M = CW.dot(C.T)  # (k, k)
-    M += ROW_DAMPING * np.eye(len(c))
-    y = qdot_0 + np.linalg.solve(M, c - C.dot(qdot_0)).dot(CW)  # (n,)
+    M_inv = _eigen_damped_inverse(CW.dot(C.T), damping, ROW_DAMPING)  # (k, k)
+    y = qdot_0 + M_inv.dot(c - C.dot(qdot_0)).dot(CW)  # (n,)
     JW = J * weight_inv  # (6, n)
-    P = JW - JW.dot(C.T).dot(np.linalg.solve(M, CW))  # (6, n) (N W⁻¹ Jᵀ)ᵀ
-    A = P.dot(J.T)  # (6, 6) J N W⁻¹ Jᵀ, symmetric positive semi-definite
-    sigma_sq, U = np.linalg.eigh(A)  # ascending σ², (6, 6)
+    P = JW - JW.dot(C.T).dot(M_inv.dot(CW))  # (6, n) (N W⁻¹ Jᵀ)ᵀ
+    A_inv = _eigen_damped_inverse(P.dot(J.T), damping, damping.damping_sq)  # (J N W⁻¹ Jᵀ)⁻¹
+    return y + A_inv.dot(twist - J.dot(y)).dot(P)
+
+
+def _eigen_damped_inverse(A: np.ndarray, damping: Damping, floor_sq: float) -> np.ndarray:
+    """``(A + Λ)⁻¹`` for a symmetric positive semi-definite ``A`` (k, k), damped per
+    eigen-direction: ``floor_sq``, plus ``λ_max² (1 − σ²/ε²)`` where its eigenvalue σ² < ε².
+
+    For the task (``J N W⁻¹ Jᵀ``) a row that takes a task direction leaves it singular in that
+    direction only. For the rows (``C W⁻¹ Cᵀ``) nearly dependent rows that ask slightly
+    different rates (two probes of the base before one panel) would otherwise ask a huge
+    joint rate for the difference: damped, they get a least-squares compromise.
+    """
+    sigma_sq, U = np.linalg.eigh(A)  # ascending σ², (k, k)
+    sigma_sq = np.maximum(sigma_sq, 0.0)
     threshold_sq = damping.threshold_sq
     damping_sq = np.where(
         sigma_sq < threshold_sq,
-        damping.damping_sq
-        + damping.damping_max_sq * (1.0 - np.maximum(sigma_sq, 0.0) / threshold_sq),
-        damping.damping_sq,
+        floor_sq + damping.damping_max_sq * (1.0 - sigma_sq / threshold_sq),
+        floor_sq,
     )
-    A_inv = (U / (np.maximum(sigma_sq, 0.0) + damping_sq)).dot(U.T)
-    return y + A_inv.dot(twist - J.dot(y)).dot(P)
+    return (U / (sigma_sq + damping_sq)).dot(U.T)
