@@ -112,7 +112,10 @@ def test_an_explicit_d0_and_a_hinge_goal_in_degrees_reach_the_spec(tmp_path: Pat
         (["--d0", "1,2,3,4"], "--d0 must be three numbers"),
         (["--d0", "a,b,c"], "--d0 must be three numbers"),
         (["--d0", "0,0,0"], "d0 must be a non-zero vector"),
-        (["--approach", "sideways"], "approach must be one of front, above, below, side, oblique or auto"),
+        (
+            ["--approach", "sideways"],
+            "approach must be one of front, above, below, side, oblique or auto",
+        ),
         # beyond the drawer's end stop, in its units
         (["--goal", "0.5"], "--goal must be in (0, 0.4] m for this mechanism, got 0.5"),
         (["--forward", "0.5"], "'--forward'"),
