@@ -190,19 +190,21 @@ def stance(
     manipulator-only IK re-poses the hand. A start is valid if the hand reaches (reach), the
     joints keep :data:`PLACEMENT_MARGIN_RAD` from their limits (joint limit), nothing touches
     (contact) and the arm keeps :data:`START_CLEARANCE_M` from the robot's body (clearance).
-    Of the valid starts, the one with the largest smallest margin wins: a rule that is
-    continuous in the geometry, so a slightly tilted axis gets the same grasp as an exact one.
     With ``goal``, the margin also counts the motion: the same grasp posed on the handle at
     :data:`PATH_FRACTIONS` of the goal in turn, touching nothing there (the set-up chooses the
     grasp a person would, knowing which way the handle will turn; the controller never learns
-    it); starts that cannot follow come last.
+    it). Of the valid starts, :func:`_preference` chooses: the first approach that follows
+    the handle comfortably, else the first that follows at all, each by its largest smallest
+    margin (a rule continuous in the geometry within an approach, so a slightly tilted axis
+    gets the same grasp as an exact one), else the start posed furthest along the path. Later
+    approaches are not tried once one follows comfortably.
 
     Args:
         model: the compiled world (robot and mechanism), in its initial (closed) state.
         handle_site: id of the handle site, the grasp target.
         placement: the offsets from the nominal stance.
         side: horizontal unit vector (3,) from the handle towards where the robot stands.
-        approach: ``front``, ``above``, ``below``, ``side`` or ``auto``.
+        approach: one of :data:`APPROACHES` or ``auto``.
         goal: (qpos address of the mechanism's joint, the opening the trial aims at [m or rad]),
             or None to judge the start alone.
 
@@ -245,22 +247,36 @@ def stance(
                 tried.append(candidate)
                 if candidate.failure is None:
                     valid.append(_along_the_path(model, candidate, R_handle, path, side, moving))
+        if any(_comfortable(c) for c in valid):
+            break  # a later approach cannot be preferred (see below)
     if valid:
-        # The first approach (in the order of APPROACHES) whose best grasp keeps a comfortable
-        # margin, else the best of all: a person grasps from the front when it works.
-        # Starts whose grasp cannot follow the handle to the goal come last, by how far along
-        # the path it could be posed, then by their start's margin.
-        good = [c for c in valid if c.follows and c.score >= COMFORTABLE_MARGIN]
-        if good:
-            first = min(names.index(c.approach) for c in good)
-            good = [c for c in good if names.index(c.approach) == first]
-        best = max(good or valid, key=lambda c: (c.follows, c.waypoints, c.score))
+        best = max(valid, key=lambda c: _preference(c, names))
         return Stance(best.q, best.approach, R_handle.T @ best.R_world_grasp)
     if not tried:
         raise PlacementError(
             "approach", f"no {approach} approach to a bar along {R_handle[:, 2].round(2)}"
         )
     raise max(tried, key=lambda c: c.score).failure
+
+
+def _comfortable(candidate: _Candidate) -> bool:
+    """Whether ``candidate`` follows the handle to the goal with a comfortable margin."""
+    return candidate.follows and candidate.score >= COMFORTABLE_MARGIN
+
+
+def _preference(candidate: _Candidate, names: tuple[str, ...]) -> tuple[float, ...]:
+    """The key by which :func:`stance` chooses among valid starts (the largest wins), as a
+    person chooses a grasp: the first approach (in the order of ``names``) that follows the
+    handle to the goal comfortably, its grasp with the largest margin; else the first approach
+    that follows at all, its grasp with the largest margin (margins of 1–2 % of a joint's range
+    are no reason to grasp a cupboard door obliquely rather than from the front); else the
+    start posed furthest along the path, then by its margin."""
+    order = -float(names.index(candidate.approach))
+    if _comfortable(candidate):
+        return (2.0, order, candidate.score)
+    if candidate.follows:
+        return (1.0, order, candidate.score)
+    return (0.0, float(candidate.waypoints), candidate.score)
 
 
 class _Waypoint(NamedTuple):
