@@ -132,8 +132,9 @@ def approach_directions(R_handle: np.ndarray, approach: str) -> list[np.ndarray]
     The handle frame ``R_handle`` (3, 3) has x into the device front and z along the bar.
     ``front``: along x; ``above`` / ``below``: world down / up, made perpendicular to the bar
     (none for a vertical bar); ``side``: along the front, both ways (``±y``, horizontal enough
-    only); ``oblique``: x turned about the bar by ± each of :data:`OBLIQUE_RAD` (between front
-    and above, below or a side). Approaches steeper than 60° from what they name are left out.
+    only); ``oblique``: x turned about the bar by ± each of :data:`OBLIQUE_RAD`, between front
+    and above or below (none for a vertical bar, as for those: a person holds a cupboard door's
+    upright bar from the front). Approaches steeper than 60° from what they name are left out.
     """
     x_h, y_h, bar = R_handle[:, 0], R_handle[:, 1], R_handle[:, 2]
     if approach == "front":
@@ -146,6 +147,8 @@ def approach_directions(R_handle: np.ndarray, approach: str) -> list[np.ndarray]
     if approach == "side":
         return [sign * y_h for sign in (1.0, -1.0) if math.hypot(*y_h[:2]) >= 0.5]
     if approach == "oblique":
+        if math.hypot(*bar[:2]) < 0.5:
+            return []
         return [
             math.cos(angle) * x_h + sign * math.sin(angle) * y_h
             for angle in OBLIQUE_RAD
@@ -270,13 +273,13 @@ def _preference(candidate: _Candidate, names: tuple[str, ...]) -> tuple[float, .
     handle to the goal comfortably, its grasp with the largest margin; else the first approach
     that follows at all, its grasp with the largest margin (margins of 1–2 % of a joint's range
     are no reason to grasp a cupboard door obliquely rather than from the front); else the
-    start posed furthest along the path, then by its margin."""
+    start posed furthest along the path, then by its margin, then by the order."""
     order = -float(names.index(candidate.approach))
     if _comfortable(candidate):
         return (2.0, order, candidate.score)
     if candidate.follows:
         return (1.0, order, candidate.score)
-    return (0.0, float(candidate.waypoints), candidate.score)
+    return (0.0, float(candidate.waypoints), candidate.score, order)
 
 
 class _Waypoint(NamedTuple):

@@ -16,6 +16,7 @@ from pliant.sim.mechanisms import (
     add_mechanism,
     cupboard_door,
     drawer,
+    microwave_door,
     translated,
 )
 from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices, load_robot_spec
@@ -300,14 +301,18 @@ def test_auto_takes_the_first_approach_that_works_in_the_documented_order():
     assert error.value.constraint == "contact"
 
 
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("seed", range(8))
 def test_oblique_approaches_turn_the_front_one_about_the_bar(seed):
     """Each oblique direction is a unit vector across the bar, OBLIQUE_RAD from the front one,
-    both ways: the grasp frame stays a rotation with its z along the bar."""
+    both ways, for a bar within 60° of horizontal (none else): the grasp frame stays a rotation
+    with its z along the bar."""
     Q, R = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
     R_handle = Q * np.sign(np.diag(R)) * np.sign(np.linalg.det(Q * np.sign(np.diag(R))))
     x_h, bar = R_handle[:, 0], R_handle[:, 2]
     directions = approach_directions(R_handle, "oblique")
+    if math.hypot(*bar[:2]) < 0.5:
+        assert directions == []
+        return
     assert len(directions) == 2 * len(OBLIQUE_RAD)
     angles = sorted(math.acos(float(np.clip(a @ x_h, -1.0, 1.0))) for a in directions)
     np.testing.assert_allclose(angles, sorted(2 * OBLIQUE_RAD), atol=1e-12)
@@ -332,6 +337,13 @@ def test_a_low_oven_door_is_grasped_from_above_front():
     R_world_grasp = world.data.site_xmat[world.robot.grasp_site_id].reshape(3, 3)
     assert R_world_grasp[2, 0] < -0.4  # the hand starts pointing down onto the bar
     assert world.truth().collisions == ()
+
+
+@pytest.mark.parametrize("make", [cupboard_door, microwave_door])
+def test_the_papers_doors_are_grasped_from_the_front(make):
+    """A person holds an upright bar from the front: no oblique grasp of the paper's doors,
+    although one of a microwave door's passes the path check where the front one does not."""
+    assert World(make(), noise=None).stance.approach == "front"
 
 
 def _oven_door(tilt):
@@ -458,8 +470,8 @@ def _refusal(mech, placement=None, approach="auto"):
     return error.value
 
 
-def test_a_vertical_bar_has_no_approach_from_above_or_below():
-    for approach in ("above", "below"):
+def test_a_vertical_bar_has_no_approach_from_above_below_or_oblique():
+    for approach in ("above", "below", "oblique"):
         error = _refusal(cupboard_door(), approach=approach)
         assert error.constraint == "approach"
         assert approach in str(error)
