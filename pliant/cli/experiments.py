@@ -169,7 +169,7 @@ def bench(
         if not common.progress_console.is_terminal:
             progress(drawing)
         with common.progress_console.status(drawing):
-            drawn = suite_trials(suite, trials, picked)
+            drawn = suite_trials(suite, trials, picked, workers)
         described = suite_description(suite, len(drawn), picked)
         benchmark.run_bench(
             [(trial.name, trial.spec) for trial in drawn],

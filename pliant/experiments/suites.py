@@ -22,6 +22,7 @@ the robot can reach.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import Any, NamedTuple
@@ -30,6 +31,7 @@ import numpy as np
 
 from pliant.control import checks
 from pliant.errors import ParameterError
+from pliant.experiments import runner
 from pliant.experiments.families import (
     FAMILIES,
     FRONT_X_M,
@@ -184,9 +186,15 @@ def suite(
 
 
 def suite_trials(
-    name: str, trials: int | None = None, families: Sequence[str] | None = None
+    name: str,
+    trials: int | None = None,
+    families: Sequence[str] | None = None,
+    workers: int = 1,
 ) -> list[SuiteTrial]:
-    """:func:`suite` with each trial's draws (:class:`SuiteTrial`)."""
+    """:func:`suite` with each trial's draws (:class:`SuiteTrial`), drawn by ``workers``
+    processes (each draw builds a World per placement to check its reach, ~1 s): the same
+    trials, in the same order, for any number of workers."""
+    workers = checks.positive_int("workers", workers)
     definition = suite_def(name)
     count = definition.trials if trials is None else checks.positive_int("trials", trials)
     if count > definition.trials:
@@ -195,11 +203,12 @@ def suite_trials(
         )
     chosen = family_names(families)
     order = tuple(FAMILIES)
-    return [
-        draw_trial(definition.seed, index)
-        for index in range(count)
-        if order[index % len(order)] in chosen
-    ]
+    indices = [index for index in range(count) if order[index % len(order)] in chosen]
+    draw = functools.partial(draw_trial, definition.seed)
+    if workers == 1 or len(indices) == 1:
+        return [draw(index) for index in indices]
+    with runner.worker_pool(workers) as pool:
+        return list(pool.map(draw, indices, chunksize=max(1, len(indices) // (8 * workers))))
 
 
 def family_names(families: Sequence[str] | None) -> list[str]:

@@ -74,6 +74,11 @@ class PlacementError(PliantError):
     def __init__(self, constraint: str, message: str) -> None:
         super().__init__(f"{constraint}: {message}")
         self.constraint = constraint
+        self.message = message
+
+    def __reduce__(self) -> tuple[type[PlacementError], tuple[str, str]]:
+        """Pickled with its two arguments (it crosses from a drawing worker to the parent)."""
+        return (PlacementError, (self.constraint, self.message))
 
 
 class Stance(NamedTuple):

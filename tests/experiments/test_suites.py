@@ -161,6 +161,21 @@ def test_families_select_the_same_trials_out_of_the_suite(
     assert [(name, json_ready(spec.describe())) for name, spec in pairs] == described(expected)
 
 
+def test_two_workers_draw_the_same_trials_in_the_same_order(
+    smoke: list[suites.SuiteTrial],
+) -> None:
+    picked = suites.suite_trials("smoke", families=["lid", "drawer"], workers=2)
+    expected = [trial for trial in smoke if trial.family in ("lid", "drawer")]
+    assert [trial.name for trial in picked] == [trial.name for trial in expected]
+    assert described(picked) == described(expected)
+    assert [trial.redraws for trial in picked] == [trial.redraws for trial in expected]
+
+
+def test_workers_must_be_positive() -> None:
+    with pytest.raises(ParameterError, match="workers"):
+        suites.suite_trials("smoke", workers=0)
+
+
 def test_families_and_trials_select_out_of_the_prefix(smoke: list[suites.SuiteTrial]) -> None:
     picked = suite("smoke", 12, families=["drawer", "door_right"])
     names = ["drawer-0000", "door_right-0002", "drawer-0009", "door_right-0011"]

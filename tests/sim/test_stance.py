@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import pickle
 
 import mujoco
 import numpy as np
@@ -468,6 +469,12 @@ def _refusal(mech, placement=None, approach="auto"):
     assert error.value.constraint in CONSTRAINTS
     assert str(error.value).startswith(error.value.constraint + ": ")
     return error.value
+
+
+def test_a_placement_error_survives_pickling_with_its_constraint():
+    error = pickle.loads(pickle.dumps(PlacementError("reach", "the hand is 0.3 m short")))
+    assert error.constraint == "reach"
+    assert str(error) == "reach: the hand is 0.3 m short"
 
 
 def test_a_vertical_bar_has_no_approach_from_above_below_or_oblique():
