@@ -33,22 +33,41 @@ def flag(name: str, value: object) -> bool:
     return value
 
 
+def _closed_range(low: float, high: float) -> str:
+    """``[low, high]`` in words, an infinite bound left out: "in [0, 1]", ">= 0", "<= 1", ""."""
+    if math.isinf(low) and math.isinf(high):
+        return ""
+    if math.isinf(high):
+        return f" >= {low}"
+    if math.isinf(low):
+        return f" <= {high}"
+    return f" in [{low}, {high}]"
+
+
 def real(name: str, value: float, low: float = -math.inf, high: float = math.inf) -> float:
-    """A finite real number in the closed interval [low, high]."""
+    """A finite real number in the closed interval [low, high] (either bound may be infinite)."""
     try:
         x = float(value)
     except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be a real number, got {value!r}") from None
     if not math.isfinite(x) or not low <= x <= high:
-        raise ParameterError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
+        raise ParameterError(
+            f"{name} must be a finite number{_closed_range(low, high)}, got {value!r}"
+        )
     return x
 
 
 def positive(name: str, value: float, high: float = math.inf) -> float:
     """A finite real number in (0, high]."""
-    x = real(name, value)
+    interval = "> 0" if math.isinf(high) else f"in (0, {high}]"
+    try:
+        x = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ParameterError(f"{name} must be a finite number {interval}, got {value!r}")
     if not 0.0 < x <= high:
-        raise ParameterError(f"{name} must be in (0, {high}], got {value!r}")
+        raise ParameterError(f"{name} must be {interval}, got {value!r}")
     return x
 
 

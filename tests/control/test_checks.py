@@ -152,6 +152,26 @@ def test_non_negative_includes_zero_and_high():
             checks.non_negative(NAME, bad, high=2.0)
 
 
+@pytest.mark.parametrize(
+    "check, message",
+    [
+        (lambda: checks.positive(NAME, -1), "must be > 0, got -1"),
+        (lambda: checks.positive(NAME, 0.0), "must be > 0, got 0.0"),
+        (lambda: checks.positive(NAME, math.inf), "must be a finite number > 0, got inf"),
+        (lambda: checks.real(NAME, math.inf), "must be a finite number, got inf"),
+        (lambda: checks.non_negative(NAME, -1), "must be a finite number >= 0.0, got -1"),
+        (lambda: checks.real(NAME, 3.0, high=1.0), "must be a finite number <= 1.0, got 3.0"),
+    ],
+)
+def test_an_infinite_bound_is_left_out_of_the_message(check, message):
+    """Issue 14, defect 11: ``mass_kg = -1`` read "must be in (0, inf]" and ``inf`` "must be a
+    finite number in [-inf, inf]": a range that names inf as a bound while refusing it."""
+    with pytest.raises(ParameterError) as error:
+        check()
+    assert str(error.value) == f"{NAME} {message}"
+    assert "inf]" not in str(error.value) and "[-inf" not in str(error.value)
+
+
 # --- positive_int ---------------------------------------------------------------------------
 
 

@@ -60,7 +60,7 @@ opening_range_rad = 1.9
     ("text", "needles"),
     [
         (GOOD_DRAWER + "colour = 'red'\n", ["unknown key 'colour'", "allowed keys", "travel_m"]),
-        (GOOD_DRAWER + "mass_kg = -1.0\n", ["mass_kg"]),
+        (GOOD_DRAWER + "mass_kg = -1.0\n", ["mass_kg must be > 0, got -1.0"]),  # not "(0, inf]"
         (GOOD_DRAWER.replace("0.4\n", "0.0\n"), ["travel_m"]),
         (GOOD_DRAWER + "mass_kg = 'heavy'\n", ["mass_kg", "real number"]),
         (GOOD_DRAWER + "mass_kg = true\n", ["mass_kg", "number"]),
