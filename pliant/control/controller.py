@@ -3,7 +3,8 @@
 One :meth:`WholeBodyController.step` runs, in this order (the one-way data flow of
 ``docs/controller.md``)::
 
-    q, q̇, raw F/T ──► Supervisor.check_inputs          (NaN/inf, stale)
+    q, q̇, raw F/T ──► Supervisor.check_inputs          (NaN/inf, dt, F/T range and jumps,
+                                                         stale)
     q               ──► Kinematics.evaluate             (hand pose, J_world: injected)
     J q̇            ──► hand velocity ─┐
     raw F/T, R      ──────────────────┴► MechanismOperator ──► twist ẋ_d   (eq. 1–4)
@@ -11,13 +12,21 @@ One :meth:`WholeBodyController.step` runs, in this order (the one-way data flow 
     q               ──► Kinematics.distances            (self-collision pairs: injected)
     ẋ_d             ──► WholeBodyIK ──► q̇_d (base + arm) (Sec. II-B, II-D)
     q̇_d (arm)      ──► JointPD ──► τ                   (Sec. II-B)
+    ẋ_d, q̇_d, τ    ──► Supervisor.check_outputs         (every command finite)
 
 The base joints are velocity-commanded (their q̇_d goes to the base); the arm joints are
 torque-commanded through the joint PD with the caller's feed-forward (gravity).
+
+Inputs of the wrong shape raise :class:`~pliant.errors.ParameterError` naming the argument
+before any state changes (lists and tuples are taken as vectors); inputs of the right shape but
+invalid values (NaN, a dt out of (0, ``max_dt_s``], an F/T reading the sensor cannot give,
+stale data) stop the controller safely (zero joint velocity, the arm held) with a status that
+names the fault, as do commands that come out non-finite.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -76,6 +85,16 @@ class ControllerParams:
         object.__setattr__(
             self, "R_hand_sensor", checks.rotation_matrix("R_hand_sensor", self.R_hand_sensor)
         )
+        max_dt = self.supervisor.max_dt_s
+        for block, bound, closed in (
+            ("operator.translation", self.operator.translation.max_stable_dt_s, True),
+            ("operator.rotation", self.operator.rotation.max_stable_dt_s, False),
+        ):
+            if max_dt > bound or (max_dt == bound and not closed):
+                raise ParameterError(
+                    f"supervisor.max_dt_s must be below the stable step of {block} "
+                    f"({bound:.6g} s): a tick that long would make it diverge, got {max_dt:g} s"
+                )
 
 
 class ControlOutput(NamedTuple):
@@ -87,6 +106,25 @@ class ControlOutput(NamedTuple):
     operator: OperatorOutput | None  # None when the inputs were invalid
     supervisor: SupervisorState
     ik: IKSolution | None  # None when the inputs were invalid
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _vector(name: str, value: object, size: int, unit: str) -> np.ndarray:
+    """``value`` as a float vector of shape (size,), or ParameterError naming ``name``.
+
+    The slow path of :meth:`WholeBodyController.step`: taken only for an input that is not
+    already a float64 array of that shape (a list, a tuple, an int array, a wrong shape).
+    """
+    expected = f"{name} must be a vector of shape ({size},) [{unit}]"
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(f"{expected}, got {type(value).__name__} {value!r}") from None
+    if array.shape != (size,):
+        raise ParameterError(f"{expected}, got shape {array.shape}")
+    return array
 
 
 class WholeBodyController:
@@ -117,6 +155,9 @@ class WholeBodyController:
         self.supervisor = Supervisor(params.supervisor)
         self.joint_pd = JointPD(params.joint_pd)
         self._n_base = params.ik.n_base
+        self._n = params.ik.n_joints
+        self._n_arm = self._n - self._n_base
+        self._max_dt_s = params.supervisor.max_dt_s
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
         self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))
@@ -131,11 +172,12 @@ class WholeBodyController:
         (:meth:`~pliant.control.ik.WholeBodyIK.facing_heading_rad`) and keeps that heading
         for the whole run.
         """
-        q = np.asarray(q, dtype=float)
+        q = _vector("q", q, self._n, "m, rad")
+        wrench_sensor = _vector("wrench_sensor", wrench_sensor, 6, "N, N·m")
         hand = self.kinematics.evaluate(q)
+        self.supervisor.reset(wrench_sensor)  # refuses a reading out of the sensor's range
         self.operator.reset()
         self.operator.conditioner.tare(wrench_sensor, hand.R_world_hand @ self._R_hand_sensor)
-        self.supervisor.reset()
         self.joint_pd.reset(q[self._n_base :])
         self._base_heading_rad = self.ik.facing_heading_rad(q, hand.p_world_hand)
 
@@ -153,12 +195,13 @@ class WholeBodyController:
         """One control tick.
 
         Args:
-            dt: timestep in [s].
+            dt: time since the previous tick in [s]; outside (0, ``supervisor.max_dt_s``]
+                it is invalid input (a safe stop).
             q: measured configuration, shape (n,) [m, rad].
             qdot: measured joint velocities, shape (n,) [m/s, rad/s].
             wrench_sensor: raw F/T reading, sensor frame, shape (6,) [N, N·m].
             tau_ff: arm feed-forward torques (gravity), shape (n_arm,) [N·m].
-            input_age_s: age of the oldest input [s] (for the staleness check).
+            input_age_s: age of the oldest input [s], ≥ 0 (for the staleness check).
             base_proximity: obstacles near the base, from its range sensor (kept at the
                 distances of ``params.ik.obstacles``); None: none seen.
             arm_proximity: obstacles near the arm's links (kept at the same distances; the
@@ -166,11 +209,36 @@ class WholeBodyController:
                 None: none seen.
 
         Returns:
-            Arm torques, base velocities and the tick's diagnostics.
+            Arm torques, base velocities and the tick's diagnostics; all finite.
+
+        Raises:
+            ParameterError: an input of the wrong shape (or ``arm_proximity`` without point
+                kinematics), before any state changes.
         """
         nb = self._n_base
         pd = self.joint_pd
-        state = self.supervisor.check_inputs(dt, input_age_s, q, qdot, wrench_sensor, tau_ff)
+        n = self._n
+        # Shapes first, before any state changes; a float64 array of the shape costs 3 tests.
+        if type(q) is not np.ndarray or q.shape != (n,) or q.dtype != _FLOAT64:
+            q = _vector("q", q, n, "m, rad")
+        if type(qdot) is not np.ndarray or qdot.shape != (n,) or qdot.dtype != _FLOAT64:
+            qdot = _vector("qdot", qdot, n, "m/s, rad/s")
+        wrench = wrench_sensor
+        if type(wrench) is not np.ndarray or wrench.shape != (6,) or wrench.dtype != _FLOAT64:
+            wrench = _vector("wrench_sensor", wrench, 6, "N, N·m")
+        n_arm = self._n_arm
+        if type(tau_ff) is not np.ndarray or tau_ff.shape != (n_arm,) or tau_ff.dtype != _FLOAT64:
+            tau_ff = _vector("tau_ff", tau_ff, n_arm, "N·m")
+        if (
+            not self._point_kinematics
+            and arm_proximity is not None
+            and self.ik.obstacles is not None
+            and len(arm_proximity.distance_m)
+        ):
+            raise ParameterError(
+                "arm_proximity needs kinematics with point_jacobian (PointKinematics)"
+            )
+        state = self.supervisor.check_inputs(dt, input_age_s, wrench, q, qdot, tau_ff)
         if state.status is not Status.RUNNING and not state.status.holds_compliant:
             return self._safe_stop(dt, q, qdot, tau_ff, state)
         hand = self.kinematics.evaluate(q)
@@ -179,7 +247,7 @@ class WholeBodyController:
         R_world_sensor = (
             hand.R_world_hand if self._sensor_is_hand else hand.R_world_hand @ self._R_hand_sensor
         )
-        op = self.operator.step(dt, wrench_sensor, R_world_sensor, v_world_hand, hand.p_world_hand)
+        op = self.operator.step(dt, wrench, R_world_sensor, v_world_hand, hand.p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
         status = state.status  # RUNNING tested first: cheaper than the property, every tick
         if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:
@@ -194,14 +262,14 @@ class WholeBodyController:
             if nb == 3 and base_proximity is not None and len(base_proximity.distance_m):
                 obstacles = base_obstacle_distances(base_proximity, q_ref)
             if arm_proximity is not None and len(arm_proximity.distance_m):
-                if not self._point_kinematics:
-                    raise ParameterError(
-                        "arm_proximity needs kinematics with point_jacobian (PointKinematics)"
-                    )
                 near_arm = arm_obstacle_distances(arm_proximity, self.kinematics, q)
                 obstacles = merge_distances(obstacles, near_arm)
         ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, obstacles, self._base_heading_rad)
         tau = pd.step(dt, ik.qdot[nb:], q[nb:], qdot[nb:], tau_ff)
+        state = self.supervisor.check_outputs(op.twist, ik.qdot, tau)
+        if state.status is Status.INVALID_OUTPUT:  # nothing of this tick is sent
+            pd.reset(q[nb:])  # the reference integrated a non-finite q̇_d: hold where it is
+            return self._safe_stop(dt, q, qdot, tau_ff, state)
         return ControlOutput(tau, ik.qdot[:nb], ik.qdot, op, state, ik)
 
     def _safe_stop(
@@ -212,14 +280,16 @@ class WholeBodyController:
         tau_ff: np.ndarray,
         state: SupervisorState,
     ) -> ControlOutput:
-        """Zero joint velocity: hold the reference if the joint signals are usable."""
+        """Zero joint velocity: hold the reference if the joint signals and dt are usable,
+        else (or if the hold's torque is not finite) only the finite feed-forward."""
         nb = self._n_base
-        n = self.params.ik.n_joints
-        zero = np.zeros(n)
+        zero = np.zeros(self._n)
         joints_ok = np.isfinite(q).all() and np.isfinite(qdot).all() and np.isfinite(tau_ff).all()
-        if joints_ok and dt > 0.0:
+        if joints_ok and 0.0 < dt <= self._max_dt_s:
             tau = self.joint_pd.step(dt, zero[nb:], q[nb:], qdot[nb:], tau_ff)
-        else:  # nothing to hold against: only a finite feed-forward, within the limits
-            limit = self.params.joint_pd.torque_max
-            tau = np.clip(np.where(np.isfinite(tau_ff), tau_ff, 0.0), -limit, limit)
+            if math.isfinite(sum(tau.tolist())):
+                return ControlOutput(tau, zero[:nb], zero, None, state, None)
+        # nothing to hold against: only a finite feed-forward, within the limits
+        limit = self.params.joint_pd.torque_max
+        tau = np.clip(np.where(np.isfinite(tau_ff), tau_ff, 0.0), -limit, limit)
         return ControlOutput(tau, zero[:nb], zero, None, state, None)

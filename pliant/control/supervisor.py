@@ -1,19 +1,29 @@
 """Supervisor: decides each tick whether the operation may go on, and if not, why it stopped.
 
-Checks, in order of precedence: invalid inputs (NaN/inf), stale inputs, the force and moment
-limits, the path-length goal, and stall (the hand still while the force is high and no longer
-rising: the controller is blocked, e.g. by the robot's own limits). A stop latches until
-:meth:`Supervisor.reset`.
+Checks, in order of precedence: invalid inputs (NaN/inf, a dt outside (0, ``max_dt_s``], a
+negative input age, an F/T reading outside the sensor's range, one that jumps further in one
+sample than a contact force can, or one repeated unchanged for too long), stale inputs, the force
+and moment limits, the path-length goal, and stall (the hand still while the force is high and no
+longer rising: the controller is blocked, e.g. by the robot's own limits); last, the tick's
+commands must be finite (invalid output). A stop latches until :meth:`Supervisor.reset`; an
+invalid input or output during a compliant stop (force limit, goal, stall) escalates it to the
+invalid-input or invalid-output stop.
 
 A hand that is still while the force keeps rising is not stalled: that is the attractor loading
 a latch (eq. 1: the force grows as the attractor advances while the hand is held), and with d0
 off by θ a latch of F needs a force of about F / cos θ along d0 (80 N for 40 N at 60°). A locked
 mechanism or an end stop ends at the force limit instead.
 
+**A reading the sensor cannot give is not a force.** An F/T sample beyond the sensor's range, or
+one that changes by more than a contact force can change in one sample, is refused before it
+reaches the conditioning's filter, the admittance or the limits: yielded to, one sample of 10⁵ N
+moves the admittance's hand by Δṗ = f dt / M = 20 m/s (``docs/controller.md`` §7, the fault
+model).
+
 What a stop means is up to the caller; :class:`pliant.control.controller.WholeBodyController`
 holds the hand compliant (attractor halted, admittance still yielding) for a force limit, goal or
-stall, and commands zero joint velocity for invalid or stale inputs, when the admittance itself
-cannot be trusted.
+stall, and commands zero joint velocity for invalid or stale inputs and invalid outputs, when the
+admittance itself cannot be trusted.
 """
 
 from __future__ import annotations
@@ -26,6 +36,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pliant.control import checks
+from pliant.errors import ParameterError
 
 
 class Status(enum.Enum):
@@ -34,6 +45,7 @@ class Status(enum.Enum):
     RUNNING = "running"
     INVALID_INPUT = "invalid_input"
     STALE_INPUT = "stale_input"
+    INVALID_OUTPUT = "invalid_output"
     FORCE_LIMIT = "force_limit"
     TORQUE_LIMIT = "torque_limit"
     GOAL_REACHED = "goal_reached"
@@ -52,7 +64,7 @@ _COMPLIANT_STOPS = frozenset(
 
 @dataclass(frozen=True, eq=False)
 class SupervisorParams:
-    """Limits and goals of one operation.
+    """Limits and goals of one operation, and what counts as a valid input.
 
     Attributes:
         force_limit_n: stop when the contact force norm exceeds this [N], > 0.
@@ -66,6 +78,26 @@ class SupervisorParams:
         path_length_goal_m: stop once the hand has travelled this far along its filtered
             path [m]; None means no goal.
         max_input_age_s: inputs older than this are stale [s], > 0.
+        max_dt_s: the longest tick [s], > 0: a ``dt`` beyond it (the loop missed its deadlines,
+            the commands of the last tick ran unchecked that long) is invalid input, as
+            ``dt ≤ 0`` is. Default 10 ms, ten periods of the 1 kHz loop; it must stay below the
+            admittance's and force-follow's stability bounds (checked by
+            :class:`~pliant.control.controller.ControllerParams`).
+        force_range_n: the F/T sensor's measuring range per force axis [N], > force_limit_n;
+            a raw reading beyond ± this on any axis is invalid input. None: not checked.
+            Default 400 N, a JR3- or ATI-class wrist sensor (the simulated one reads at most
+            19 N in the paper's trials).
+        torque_range_nm: the same for the moment axes [N·m], > torque_limit_nm; default 40 N·m.
+        max_force_step_n: the largest change of a raw force axis from one reading to the next
+            [N], > 0; a larger jump is invalid input (no contact force changes that fast: 10 N
+            in 1 ms is 10 m/s of relative motion against a 10⁴ N/m grasp). None: not checked.
+            Default 10 N; the simulated trials at 1 kHz change by at most 1.4 N.
+        max_torque_step_nm: the same for the moment axes [N·m], > 0; default 1.5 N·m (10 N at
+            the 0.15 m from sensor to grasp; the trials change by at most 0.05 N·m).
+        max_repeated_readings: an F/T reading repeated unchanged (all six axes, bit for bit)
+            more than this many times in a row is a frozen sensor stream, invalid input; an
+            integer ≥ 1, or None (default): not checked. A real sensor's noise never repeats
+            six axes exactly; a noise-free reading (a test, a simulator without noise) does.
     """
 
     force_limit_n: float = 80.0
@@ -76,35 +108,48 @@ class SupervisorParams:
     stall_time_s: float = 2.0
     path_length_goal_m: float | None = None
     max_input_age_s: float = 0.005
+    max_dt_s: float = 0.01
+    force_range_n: float | None = 400.0
+    torque_range_nm: float | None = 40.0
+    max_force_step_n: float | None = 10.0
+    max_torque_step_nm: float | None = 1.5
+    max_repeated_readings: int | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "force_limit_n", checks.positive("force_limit_n", self.force_limit_n)
-        )
-        object.__setattr__(
-            self, "torque_limit_nm", checks.positive("torque_limit_nm", self.torque_limit_nm)
-        )
-        object.__setattr__(
-            self, "stall_speed_m_s", checks.positive("stall_speed_m_s", self.stall_speed_m_s)
-        )
-        object.__setattr__(
-            self, "stall_force_n", checks.non_negative("stall_force_n", self.stall_force_n)
-        )
-        object.__setattr__(
-            self,
-            "stall_force_rise_n",
-            checks.non_negative("stall_force_rise_n", self.stall_force_rise_n),
-        )
-        object.__setattr__(self, "stall_time_s", checks.positive("stall_time_s", self.stall_time_s))
-        if self.path_length_goal_m is not None:
-            object.__setattr__(
-                self,
-                "path_length_goal_m",
-                checks.positive("path_length_goal_m", self.path_length_goal_m),
-            )
-        object.__setattr__(
-            self, "max_input_age_s", checks.positive("max_input_age_s", self.max_input_age_s)
-        )
+        set_ = object.__setattr__
+        for name in (
+            "force_limit_n",
+            "torque_limit_nm",
+            "stall_speed_m_s",
+            "stall_time_s",
+            "max_input_age_s",
+            "max_dt_s",
+        ):
+            set_(self, name, checks.positive(name, getattr(self, name)))
+        for name in ("stall_force_n", "stall_force_rise_n"):
+            set_(self, name, checks.non_negative(name, getattr(self, name)))
+        for name in (
+            "path_length_goal_m",
+            "force_range_n",
+            "torque_range_nm",
+            "max_force_step_n",
+            "max_torque_step_nm",
+        ):
+            if getattr(self, name) is not None:
+                set_(self, name, checks.positive(name, getattr(self, name)))
+        if self.max_repeated_readings is not None:
+            repeats = checks.positive_int("max_repeated_readings", self.max_repeated_readings)
+            set_(self, "max_repeated_readings", repeats)
+        for sensor_range, limit, unit in (
+            ("force_range_n", "force_limit_n", "N"),
+            ("torque_range_nm", "torque_limit_nm", "N·m"),
+        ):
+            value = getattr(self, sensor_range)
+            if value is not None and value <= getattr(self, limit):
+                raise ParameterError(
+                    f"{sensor_range} must exceed {limit} ({getattr(self, limit):g} {unit}): "
+                    f"a limit beyond the sensor's range is never seen, got {value:g} {unit}"
+                )
 
 
 class SupervisorState(NamedTuple):
@@ -120,13 +165,38 @@ class Supervisor:
 
     def __init__(self, params: SupervisorParams) -> None:
         self.params = params
+        inf = math.inf  # a check that is off compares with inf: no branch per tick
+        self._force_range = inf if params.force_range_n is None else params.force_range_n
+        self._torque_range = inf if params.torque_range_nm is None else params.torque_range_nm
+        self._force_step = inf if params.max_force_step_n is None else params.max_force_step_n
+        self._torque_step = inf if params.max_torque_step_nm is None else params.max_torque_step_nm
+        repeats = params.max_repeated_readings
+        self._max_repeats = inf if repeats is None else repeats
         self.reset()
 
-    def reset(self) -> None:
-        """Back to running, path length and stall timer at zero."""
+    def reset(self, wrench_sensor: np.ndarray | None = None) -> None:
+        """Back to running, path length and stall timer at zero.
+
+        Args:
+            wrench_sensor: the raw F/T reading the next one is compared with (the reading the
+                sensor was tared with), shape (6,) [N, N·m]; None: the next reading is checked
+                against the sensor's range only.
+
+        Raises:
+            ParameterError: ``wrench_sensor`` is not 6 finite numbers within the sensor's range
+                (a tare with it would read every later sample off by that much).
+        """
+        last = None
+        if wrench_sensor is not None:
+            last = checks.vector("wrench_sensor", wrench_sensor, 6).tolist()
+            fault = self._out_of_range(last)
+            if fault:
+                raise ParameterError(f"wrench_sensor at reset: {fault}")
         self.path_length_m = 0.0
         self._stall_time_s = 0.0
         self._stall_force_n = 0.0  # the force when the current stall window began [N]
+        self._last_reading: list[float] | None = last  # (6,) the previous raw F/T reading
+        self._repeats = 0  # how many times in a row it came unchanged
         self._state = SupervisorState(Status.RUNNING, "", 0.0)
 
     @property
@@ -135,33 +205,129 @@ class Supervisor:
         return self._state
 
     def _stop(self, status: Status, reason: str) -> SupervisorState:
+        previous = self._state
+        if previous.status is not Status.RUNNING:  # a compliant stop escalated
+            reason = f"{reason} (during {previous.status.value}: {previous.reason})"
         self._state = SupervisorState(status, reason, self.path_length_m)
         return self._state
 
-    def check_inputs(self, dt: float, input_age_s: float, *signals: np.ndarray) -> SupervisorState:
-        """First check of a tick, before any input reaches a filter: NaN/inf and staleness.
+    def _out_of_range(self, reading: list[float]) -> str:
+        """Why a raw F/T reading (6 floats) is outside the sensor's range; "" if it is not."""
+        fx, fy, fz, mx, my, mz = reading
+        force = max(abs(fx), abs(fy), abs(fz))
+        if force > self._force_range:
+            return (
+                f"F/T force reading {force:.3g} N on a sensor axis, outside the sensor's range "
+                f"±{self._force_range:g} N"
+            )
+        moment = max(abs(mx), abs(my), abs(mz))
+        if moment > self._torque_range:
+            return (
+                f"F/T moment reading {moment:.3g} N·m on a sensor axis, outside the sensor's "
+                f"range ±{self._torque_range:g} N·m"
+            )
+        return ""
+
+    def check_inputs(
+        self, dt: float, input_age_s: float, wrench_sensor: np.ndarray, *signals: np.ndarray
+    ) -> SupervisorState:
+        """First check of a tick, before any input reaches a filter: invalid and stale inputs.
+
+        Runs while the operation runs and during a compliant stop (which an invalid input
+        escalates); after any other stop it only returns that stop.
 
         Args:
-            dt: timestep in [s].
-            input_age_s: age of the oldest input used this tick [s].
-            signals: the raw inputs of the tick (joint positions, velocities, F/T reading...).
+            dt: timestep in [s]; valid in (0, ``max_dt_s``].
+            input_age_s: age of the oldest input used this tick [s]; valid ≥ 0.
+            wrench_sensor: the raw F/T reading, sensor frame, shape (6,) [N, N·m]: checked
+                for range, jumps and repetition too.
+            signals: the other raw inputs of the tick (joint positions, velocities,
+                feed-forward...), each a float array.
         """
-        if self._state.status is not Status.RUNNING:
+        status = self._state.status
+        if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
             return self._state
-        total = dt + input_age_s
+        p = self.params
+        if not 0.0 < dt <= p.max_dt_s:  # NaN and inf too
+            return self._stop(
+                Status.INVALID_INPUT,
+                f"dt must be in (0, {p.max_dt_s * 1e3:g} ms], got {dt * 1e3:g} ms",
+            )
+        reading = wrench_sensor.tolist()
+        total = input_age_s + sum(reading)
         for signal in signals:  # a NaN or inf anywhere makes the sum non-finite
             total += sum(signal.tolist())
         if not math.isfinite(total):
             return self._stop(Status.INVALID_INPUT, "non-finite input (NaN or inf)")
-        if dt <= 0.0:
-            return self._stop(Status.INVALID_INPUT, f"dt must be > 0 s, got {dt}")
-        if input_age_s > self.params.max_input_age_s:
+        if input_age_s < 0.0:
+            return self._stop(
+                Status.INVALID_INPUT, f"input age must be >= 0 s, got {input_age_s:g} s"
+            )
+        if input_age_s > p.max_input_age_s:
             return self._stop(
                 Status.STALE_INPUT,
-                f"input age {input_age_s * 1e3:.1f} ms exceeds "
-                f"{self.params.max_input_age_s * 1e3:.1f} ms",
+                f"input age {input_age_s * 1e3:.1f} ms exceeds {p.max_input_age_s * 1e3:.1f} ms",
+            )
+        fault = self._out_of_range(reading)
+        if fault:
+            return self._stop(Status.INVALID_INPUT, fault)
+        last = self._last_reading
+        self._last_reading = reading
+        if last is None:
+            return self._state
+        if reading == last:
+            self._repeats += 1
+            if self._repeats > self._max_repeats:
+                return self._stop(
+                    Status.INVALID_INPUT,
+                    f"F/T reading unchanged for {self._repeats} samples (at most "
+                    f"{p.max_repeated_readings}): a frozen sensor stream",
+                )
+            return self._state
+        self._repeats = 0
+        fx, fy, fz, mx, my, mz = reading
+        lfx, lfy, lfz, lmx, lmy, lmz = last
+        jump = max(abs(fx - lfx), abs(fy - lfy), abs(fz - lfz))
+        if jump > self._force_step:
+            return self._stop(
+                Status.INVALID_INPUT,
+                f"F/T force reading jumped by {jump:.3g} N in one sample (at most "
+                f"{self._force_step:g} N): a sensor fault, or the contact lost",
+            )
+        jump = max(abs(mx - lmx), abs(my - lmy), abs(mz - lmz))
+        if jump > self._torque_step:
+            return self._stop(
+                Status.INVALID_INPUT,
+                f"F/T moment reading jumped by {jump:.3g} N·m in one sample (at most "
+                f"{self._torque_step:g} N·m): a sensor fault, or the contact lost",
             )
         return self._state
+
+    def check_outputs(
+        self, twist: np.ndarray, qdot_d: np.ndarray, tau: np.ndarray
+    ) -> SupervisorState:
+        """Last check of a tick: every command finite before it leaves the controller.
+
+        Args:
+            twist: the desired hand twist (6,) [m/s, rad/s].
+            qdot_d: the joint velocities of the IK (n,), base commands included.
+            tau: the joint torques (n_arm,) [N·m].
+        """
+        status = self._state.status
+        if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
+            return self._state
+        total = sum(twist.tolist()) + sum(qdot_d.tolist()) + sum(tau.tolist())
+        if math.isfinite(total):
+            return self._state
+        bad = [
+            name
+            for name, command in (("twist", twist), ("qdot_d", qdot_d), ("tau", tau))
+            if not np.isfinite(command).all()
+        ]
+        return self._stop(
+            Status.INVALID_OUTPUT,
+            f"non-finite command ({', '.join(bad) or 'a sum beyond 1e308'}): not sent",
+        )
 
     def step(self, dt: float, wrench: np.ndarray, v_hand_filtered: np.ndarray) -> SupervisorState:
         """Second check of a tick, on the conditioned signals: limits, goal, stall.

@@ -53,6 +53,11 @@ TOOL = WrenchConditioningParams(
 )
 EXACT_TOOL = dataclasses.replace(TOOL, force_deadband_n=0.0, torque_deadband_nm=0.0)
 BIAS = np.array([3.0, -1.5, 2.0, 0.2, -0.1, 0.05])  # (6,) sensor bias [N, N·m]
+# For tests whose ticks teleport the robot or switch a contact on at once: their readings jump
+# further in one sample than a sensor's could, which the default supervisor refuses.
+UNCHECKED_STEPS = SupervisorParams(max_force_step_n=None, max_torque_step_nm=None)
+# ... and no sensor range either: every finite reading goes through the whole tick.
+UNCHECKED_READINGS = dataclasses.replace(UNCHECKED_STEPS, force_range_n=None, torque_range_nm=None)
 
 
 def make_params(
@@ -214,7 +219,7 @@ def test_reset_tares_the_sensor_and_the_first_tick_follows_the_attractor():
 def test_the_tare_holds_at_another_pose():
     """The tare stores bias, not the tool's weight: after the arm and base move, the same
     contact-free bias still reads zero (the weight is re-predicted at the new orientation)."""
-    ctrl = started(make_params(conditioning=EXACT_TOOL))
+    ctrl = started(make_params(conditioning=EXACT_TOOL, supervisor=UNCHECKED_STEPS))
     q = Q0 + np.r_[0.5, -0.3, 1.2, 0.4, -0.3, 0.8, 0.5, 1.0, -0.6, 0.9]
     R0, R = ROBOT.evaluate(Q0).R_world_hand, ROBOT.evaluate(q).R_world_hand
     assert angle_deg(R0[:, 2], R[:, 2]) > 30.0, "the test needs the sensor to tilt"
@@ -289,7 +294,7 @@ def test_the_position_limits_apply_to_the_integrated_reference():
     so the reference never crosses the limit (checked against the measured q, it would)."""
     q_start = Q0.copy()
     q_start[N_BASE + 5] = ARM_UPPER[5] - 1e-4
-    ctrl = started(q=q_start)
+    ctrl = started(make_params(supervisor=UNCHECKED_STEPS), q=q_start)
     hand = ROBOT.evaluate(Q0)
     m = 5.0 * hand.J_world[3:, N_BASE + 5]  # (3,) about the wrist-pitch axis [N·m]
     for _ in range(200):
@@ -349,7 +354,7 @@ def test_any_finite_inputs_give_finite_commands_within_the_limits(
     base, arm_offset, qdot, raw, tau_ff, dt
 ):
     q = np.concatenate([base, np.clip(ARM_COMFORT + arm_offset, ARM_LOWER, ARM_UPPER)])
-    ctrl = WholeBodyController(PARAMS, ROBOT)
+    ctrl = WholeBodyController(make_params(supervisor=UNCHECKED_READINGS), ROBOT)
     ctrl.reset(q, np.zeros(6))
     inputs = [a.copy() for a in (q, qdot, raw, tau_ff)]
     for _ in range(3):
@@ -478,7 +483,7 @@ def test_a_safe_stop_respects_the_torque_limits(fault):
 
 
 def test_force_limit_halts_the_attractor_and_the_hand_yields_to_the_force():
-    ctrl = started()
+    ctrl = started(make_params(supervisor=UNCHECKED_STEPS))
     limit = PARAMS.supervisor.force_limit_n
     side = np.cross(D0, [0.0, 0.0, 1.0])
     side /= np.linalg.norm(side)  # (3,) horizontal, across d0
@@ -509,7 +514,7 @@ def test_force_limit_halts_the_attractor_and_the_hand_yields_to_the_force():
 
 
 def test_torque_limit_holds_compliant_and_the_hand_turns_with_the_moment():
-    ctrl = started()
+    ctrl = started(make_params(supervisor=UNCHECKED_STEPS))
     m = np.array([0.0, 0.0, PARAMS.supervisor.torque_limit_nm + 2.0])
     assert still_step(ctrl, m_world=m).supervisor.status is Status.TORQUE_LIMIT
     assert ctrl.operator.halted
@@ -667,7 +672,277 @@ def test_arm_proximity_needs_kinematics_with_point_jacobians():
     near = ArmProximity(
         np.array([0.05]), ("link4",), np.array([[0.5, 0.0, 1.0]]), np.array([[0.0, 0.0, 1.0]])
     )
+    ctrl = started(damped)
+    before = snapshot(ctrl)
     with pytest.raises(ParameterError, match="arm_proximity needs kinematics"):
-        still_step(started(damped), arm_proximity=near)
+        still_step(ctrl, arm_proximity=near)
+    assert_same_state(before, snapshot(ctrl))  # refused before the tick advanced anything
     nothing_near = ArmProximity(np.zeros(0), (), np.zeros((0, 3)), np.zeros((0, 3)))
     still_step(started(damped), arm_proximity=nothing_near)  # an empty reading is fine
+
+
+# --- a reading the sensor cannot give is not a force (issue 14, defects 1 and 2) -------------
+
+
+def snapshot(ctrl: WholeBodyController) -> list:
+    """Every piece of state a tick advances, for an equality test after it."""
+    operator = ctrl.operator
+    return [
+        ctrl.joint_pd.q_d.copy(),
+        ctrl.joint_pd.qdot_filtered.copy(),
+        operator.translation.delta_p,
+        operator.translation.delta_pdot,
+        operator.rotation.omega,
+        operator.conditioner.filter_state,
+        operator.estimator.displacement_m,
+        operator.estimator._sma.count,  # the SMA window has no other public state
+        ctrl.supervisor.state,
+    ]
+
+
+def assert_same_state(a: list, b: list) -> None:
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x, np.ndarray) or x is None:
+            np.testing.assert_array_equal(x, y)
+        else:
+            assert x == y
+
+
+def spiked(ctrl, spike, axis=0, f_world=(5.0, 0.0, 0.0)):
+    """One tick at rest at Q0 under ``f_world`` whose raw reading has ``spike`` added on one
+    sensor axis (0–2 force [N], 3–5 moment [N·m])."""
+    R = ROBOT.evaluate(Q0).R_world_hand
+    raw = reading(R, f_world, tool=ctrl.params.operator.conditioning)
+    raw[axis] += spike
+    return ctrl.step(DT, Q0, np.zeros(N), raw, np.zeros(N_ARM))
+
+
+@pytest.mark.parametrize("spike_n", [1e3, 1e5, 1e9, -1e7])
+def test_one_absurd_ft_sample_stops_the_robot_instead_of_moving_it(spike_n):
+    """Issue 14, defect 1: one sample of 1e5 N read as a force limit, and the compliant stop
+    then yielded to it: the admittance took Δṗ = f dt / M = 20 m/s and the simulated robot
+    lurched 0.22 m and lost its grasp. A reading beyond the sensor's range is invalid input: a
+    safe stop, before the reading reaches the filter or the admittance."""
+    ctrl = started()
+    for _ in range(20):
+        assert still_step(ctrl, (5.0, 0.0, 0.0)).supervisor.status is Status.RUNNING
+    before = snapshot(ctrl)
+    out = spiked(ctrl, spike_n)
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "outside the sensor's range ±400 N" in out.supervisor.reason
+    assert_same_state(before[2:8], snapshot(ctrl)[2:8])  # the operator never saw it
+    for _ in range(100):  # the stop latches: the arm holds, the base stays
+        assert_safe_stop(still_step(ctrl, (5.0, 0.0, 0.0)), Status.INVALID_INPUT)
+
+
+@pytest.mark.parametrize(
+    "axis, spike, needle",
+    [
+        (1, 30.0, "F/T force reading jumped by 30 N in one sample (at most 10 N)"),
+        (2, -150.0, "F/T force reading jumped by 150 N"),
+        (4, 3.0, "F/T moment reading jumped by 3 N·m in one sample (at most 1.5 N·m)"),
+        (5, 41.0, "F/T moment reading 41 N·m on a sensor axis, outside the sensor's range"),
+    ],
+)
+def test_a_reading_no_contact_force_could_give_is_invalid_input(axis, spike, needle):
+    """Within the sensor's range but sudden: 30 N more in 1 ms would take 30 m/s of relative
+    motion against a 10⁴ N/m grasp. Refused as a sensor fault (or a contact lost)."""
+    ctrl = started()
+    still_step(ctrl, (5.0, 0.0, 0.0))
+    out = spiked(ctrl, spike, axis)
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert needle in out.supervisor.reason, out.supervisor.reason
+
+
+def test_a_spike_during_a_force_limit_stop_is_not_yielded_to():
+    """The defect's second half: a compliant stop keeps the admittance yielding; a reading the
+    sensor cannot give during it escalates to the safe stop, naming both."""
+    ctrl = started()
+    side = np.cross(D0, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    force = 0.0
+    while True:  # a force rising at 5 N per tick, as the sensor can follow
+        force += 5.0
+        out = still_step(ctrl, force * side)
+        if out.supervisor.status is not Status.RUNNING:
+            break
+    assert out.supervisor.status is Status.FORCE_LIMIT
+    out = spiked(ctrl, 1e5, f_world=force * side)
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "outside the sensor's range" in out.supervisor.reason
+    assert "during force_limit: contact force" in out.supervisor.reason
+
+
+@pytest.mark.parametrize("magnitude", [1e155, 1e200, 1e300])
+def test_a_huge_finite_reading_never_gives_a_non_finite_command(magnitude):
+    """Issue 14, defect 2: a finite reading of 1e155 N or more overflowed to NaN inside the
+    conditioning (the norm of its deadband), ``force > limit`` was False for NaN, and tau_arm,
+    qdot_base and qdot_d came back NaN. Now the sensor's range refuses it; with no range
+    configured, the check of every command catches the NaN."""
+    out = spiked(started(), magnitude, f_world=(0.0, 0.0, 0.0))
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    unchecked = started(make_params(supervisor=UNCHECKED_READINGS))
+    out = spiked(unchecked, magnitude, f_world=(0.0, 0.0, 0.0))
+    assert_safe_stop(out, Status.INVALID_OUTPUT)
+    assert "non-finite command (twist, qdot_d, tau)" in out.supervisor.reason
+    np.testing.assert_array_equal(unchecked.joint_pd.q_d, Q0[N_BASE:])  # not NaN: held at q
+    assert_safe_stop(still_step(unchecked), Status.INVALID_OUTPUT)  # latched
+
+
+class NaNJacobianAt(SerialChain):
+    """SerialChain whose Jacobian is NaN at one configuration: a user's kinematics bug."""
+
+    def __init__(self, q_bad: np.ndarray) -> None:
+        super().__init__()
+        self.q_bad = q_bad
+
+    def evaluate(self, q):
+        hand = super().evaluate(q)
+        if np.array_equal(q, self.q_bad):
+            return hand._replace(J_world=np.full_like(hand.J_world, np.nan))
+        return hand
+
+
+def test_a_non_finite_command_from_the_kinematics_is_never_sent():
+    q_bad = Q0 + 1e-3
+    ctrl = WholeBodyController(PARAMS, NaNJacobianAt(q_bad))
+    ctrl.reset(Q0, reading(ROBOT.evaluate(Q0).R_world_hand))
+    assert still_step(ctrl).supervisor.status is Status.RUNNING
+    out = still_step(ctrl, q=q_bad)
+    assert_safe_stop(out, Status.INVALID_OUTPUT)
+    assert "qdot_d" in out.supervisor.reason and "tau" in out.supervisor.reason
+    np.testing.assert_array_equal(ctrl.joint_pd.q_d, q_bad[N_BASE:])
+    for _ in range(10):
+        assert_safe_stop(still_step(ctrl), Status.INVALID_OUTPUT)
+
+
+def test_a_safe_stop_sends_finite_torques_even_from_absurd_finite_joint_readings():
+    """Stale inputs whose (finite) joint readings overflow the PD's hold: P (q_d − q) = +inf,
+    D (0 − q̇) = −inf, their sum NaN; the stop sends the clipped feed-forward instead."""
+    ctrl = started()
+    q, qdot = Q0.copy(), np.zeros(N)
+    q[N_BASE], qdot[N_BASE] = -1e306, 1e308
+    raw = reading(ROBOT.evaluate(Q0).R_world_hand)
+    tau_ff = np.full(N_ARM, 2.0)
+    with np.errstate(over="ignore", invalid="ignore"):  # the overflow is the premise
+        out = ctrl.step(DT, q, qdot, raw, tau_ff, input_age_s=1.0)
+    assert_safe_stop(out, Status.STALE_INPUT)
+    np.testing.assert_array_equal(out.tau_arm, tau_ff)
+
+
+# --- inputs of the wrong shape or value (issue 14, defect 3) ---------------------------------
+
+
+def _valid_inputs() -> dict:
+    return {
+        "q": Q0.copy(),
+        "qdot": np.zeros(N),
+        "wrench_sensor": reading(ROBOT.evaluate(Q0).R_world_hand),
+        "tau_ff": np.zeros(N_ARM),
+    }
+
+
+@pytest.mark.parametrize(
+    "name, value, message",
+    [
+        ("wrench_sensor", np.zeros(5), r"wrench_sensor must be a vector of shape \(6,\) "),
+        ("wrench_sensor", np.zeros((6, 1)), r"wrench_sensor .* \[N, N·m\], got shape \(6, 1\)"),
+        ("wrench_sensor", [0.0] * 5, r"wrench_sensor .* got shape \(5,\)"),
+        ("wrench_sensor", "abcdef", r"wrench_sensor .* got str 'abcdef'"),
+        ("qdot", np.zeros(9), r"qdot must be a vector of shape \(10,\) \[m/s, rad/s\], got"),
+        ("qdot", ["fast"] * N, r"qdot must be a vector .* got list \['fast'"),
+        ("tau_ff", np.zeros(6), r"tau_ff must be a vector of shape \(7,\) \[N·m\], got shape"),
+        ("q", np.zeros(9), r"q must be a vector of shape \(10,\) \[m, rad\], got shape \(9,\)"),
+        ("q", 0.0, r"q must be .* got shape \(\)"),
+    ],
+)
+def test_a_wrong_shape_names_the_argument_and_advances_nothing(name, value, message):
+    """Issue 14, defect 3: wrench (5,) gave an unpacking ValueError, (6, 1) a TypeError, a list
+    an AttributeError, qdot (9,) a matmul error, tau_ff (6,) a broadcast error. Now a
+    ParameterError naming the argument and its shape, raised before any state changes: the
+    next valid tick is the one a fresh controller gives."""
+    ctrl, fresh = started(), started()
+    still_step(ctrl)
+    still_step(fresh)
+    before = snapshot(ctrl)
+    with pytest.raises(ParameterError, match=f"^{message}"):
+        ctrl.step(DT, **(_valid_inputs() | {name: value}))
+    assert_same_state(before, snapshot(ctrl))
+    a, b = still_step(ctrl), still_step(fresh)
+    for field in ("tau_arm", "qdot_d"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+def test_lists_and_tuples_are_taken_as_vectors():
+    arrays_, lists = started(), started()
+    for k in range(5):
+        inputs = _valid_inputs()
+        inputs["qdot"][N_BASE] = 0.01 * k
+        a = arrays_.step(DT, **inputs)
+        b = lists.step(
+            DT,
+            q=inputs["q"].tolist(),
+            qdot=tuple(inputs["qdot"].tolist()),
+            wrench_sensor=inputs["wrench_sensor"].tolist(),
+            tau_ff=[int(x) for x in inputs["tau_ff"]],
+        )
+        assert b.supervisor.status is Status.RUNNING
+        for field in ("tau_arm", "qdot_base", "qdot_d"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    R0 = ROBOT.evaluate(Q0).R_world_hand
+    lists.reset(Q0.tolist(), tuple(reading(R0).tolist()))  # reset takes array-likes too
+    with pytest.raises(ParameterError, match=r"^q must be a vector of shape \(10,\)"):
+        lists.reset(Q0[:9], reading(R0))
+
+
+@pytest.mark.parametrize("dt", [0.1, 1.0, 1e300, math.inf, 0.0, -1e-3])
+def test_a_dt_out_of_range_stops_safely_before_any_state_advances(dt):
+    """Issue 14, defect 3: dt = 0.1 s or inf raised a ParameterError from the admittance after
+    the filter and the estimator had advanced, where dt <= 0 stopped. Every dt outside
+    (0, max_dt_s] is now the same: invalid input, a safe stop, nothing advanced."""
+    ctrl = started()
+    still_step(ctrl, (5.0, 0.0, 0.0))
+    before = snapshot(ctrl)
+    out = ctrl.step(dt, **_valid_inputs())
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "dt" in out.supervisor.reason
+    assert_same_state(before[:8], snapshot(ctrl)[:8])
+
+
+def test_a_dt_up_to_max_dt_s_is_a_tick():
+    max_dt = PARAMS.supervisor.max_dt_s
+    assert max_dt == 0.01, "ten periods of the 1 kHz loop (docs/controller.md §7)"
+    ctrl = started()
+    out = ctrl.step(max_dt, **_valid_inputs())
+    assert out.supervisor.status is Status.RUNNING, out.supervisor.reason
+    out = ctrl.step(math.nextafter(max_dt, 1.0), **_valid_inputs())
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "dt must be in (0, 10 ms]" in out.supervisor.reason
+
+
+def test_params_keep_max_dt_s_within_the_admittances_stable_step():
+    bound = PARAMS.operator.translation.max_stable_dt_s
+    with pytest.raises(ParameterError, match=r"^supervisor\.max_dt_s must be below the stable"):
+        make_params(supervisor=SupervisorParams(max_dt_s=1.01 * bound))
+    rotation = PARAMS.operator.rotation.max_stable_dt_s  # open bound: dt < 2 M_rot / D_rot
+    assert rotation < bound
+    with pytest.raises(ParameterError, match=r"operator\.rotation"):
+        make_params(supervisor=SupervisorParams(max_dt_s=rotation))
+    make_params(supervisor=SupervisorParams(max_dt_s=0.99 * rotation))
+
+
+def test_a_negative_input_age_is_invalid_input():
+    """Issue 14, defect 3: input_age_s = -5 was accepted."""
+    ctrl = started()
+    out = ctrl.step(DT, **_valid_inputs(), input_age_s=-5.0)
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "input age must be >= 0 s, got -5 s" in out.supervisor.reason
+
+
+def test_reset_refuses_a_tare_reading_outside_the_sensors_range():
+    """A tare with an absurd reading would read every later sample off by it."""
+    ctrl = WholeBodyController(PARAMS, ROBOT)
+    raw = reading(ROBOT.evaluate(Q0).R_world_hand)
+    raw[2] = 1e5
+    with pytest.raises(ParameterError, match=r"^wrench_sensor at reset: F/T force reading"):
+        ctrl.reset(Q0, raw)

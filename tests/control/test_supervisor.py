@@ -1,6 +1,7 @@
 """Tests of the supervisor: limits, goal, stall, invalid and stale inputs, latching."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -54,7 +55,12 @@ def test_goal_reached_after_path_length():
 
 
 def test_stall_needs_stillness_and_force_for_the_set_time():
-    params = SupervisorParams(stall_force_n=30.0, stall_time_s=1.0, stall_speed_m_s=0.002)
+    params = SupervisorParams(
+        stall_force_n=30.0,
+        stall_time_s=1.0,
+        stall_speed_m_s=0.002,
+        max_force_step_n=None,  # the force below steps from 20 to 40 N between calls
+    )
     # Still but with a small force (a latch being loaded): not a stall.
     sup = Supervisor(params)
     assert run(sup, 3.0, wrench((20.0, 0.0, 0.0)), STILL).status is Status.RUNNING
@@ -101,7 +107,9 @@ def test_non_finite_inputs_stop_without_holding_compliant(bad):
         assert sup.step(1e-3, wrench(), MOVING).status is Status.INVALID_INPUT
     sup = Supervisor(SupervisorParams())
     assert sup.check_inputs(bad, 0.0, wrench()).status is Status.INVALID_INPUT
-    assert Supervisor(SupervisorParams()).check_inputs(0.0, 0.0).status is Status.INVALID_INPUT
+    assert Supervisor(SupervisorParams()).check_inputs(0.0, 0.0, wrench()).status is (
+        Status.INVALID_INPUT
+    )
 
 
 def test_stale_inputs_stop():
@@ -122,6 +130,168 @@ def test_rejects_bad_parameters():
         ("stall_time_s", math.nan),
         ("path_length_goal_m", 0.0),
         ("max_input_age_s", 0.0),
+        ("max_dt_s", 0.0),
+        ("max_dt_s", math.inf),
+        ("force_range_n", -400.0),
+        ("torque_range_nm", math.nan),
+        ("max_force_step_n", 0.0),
+        ("max_torque_step_nm", -1.0),
+        ("max_repeated_readings", 0),
+        ("max_repeated_readings", 2.5),
     ):
-        with pytest.raises(ValueError, match=name):
+        with pytest.raises(ValueError, match=f"^{name} "):
             SupervisorParams(**{name: value})
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"force_range_n": 50.0}, "force_range_n must exceed force_limit_n (80 N)"),
+        ({"torque_range_nm": 10.0}, "torque_range_nm must exceed torque_limit_nm (10 N·m)"),
+        ({"force_limit_n": 500.0}, "force_range_n must exceed force_limit_n (500 N)"),
+    ],
+)
+def test_a_limit_beyond_the_sensors_range_is_refused(kwargs, message):
+    with pytest.raises(ValueError, match="^" + re.escape(message)):
+        SupervisorParams(**kwargs)
+    SupervisorParams(**{**kwargs, "force_range_n": None, "torque_range_nm": None})  # unchecked
+
+
+# --- the raw F/T reading: range, jumps, repetition (issue 14, defect 1) ----------------------
+
+
+@pytest.mark.parametrize("axis, limit", [(0, 400.0), (2, -400.0), (3, 40.0), (5, -40.0)])
+def test_a_reading_beyond_the_sensors_range_on_any_axis_is_invalid(axis, limit):
+    at_range = np.zeros(6)
+    at_range[axis] = limit
+    assert Supervisor(SupervisorParams()).check_inputs(1e-3, 0.0, at_range).status is (
+        Status.RUNNING
+    )
+    beyond = at_range.copy()
+    beyond[axis] = math.nextafter(limit, 2.0 * limit)
+    state = Supervisor(SupervisorParams()).check_inputs(1e-3, 0.0, beyond)
+    assert state.status is Status.INVALID_INPUT
+    assert "outside the sensor's range" in state.reason
+    assert not state.status.holds_compliant
+    off = SupervisorParams(force_range_n=None, torque_range_nm=None)
+    assert Supervisor(off).check_inputs(1e-3, 0.0, 1e6 * beyond).status is Status.RUNNING
+
+
+@pytest.mark.parametrize("axis, step", [(1, 10.0), (4, 1.5)])
+def test_a_jump_beyond_the_step_limit_in_one_sample_is_invalid(axis, step):
+    def jump(size: float) -> Status:
+        sup = Supervisor(SupervisorParams())
+        base = wrench((12.0, -3.0, 20.0), (0.5, 0.2, -0.1))
+        sup.check_inputs(1e-3, 0.0, base)
+        moved = base.copy()
+        moved[axis] -= size
+        return sup.check_inputs(1e-3, 0.0, moved)
+
+    assert jump(step).status is Status.RUNNING  # at the limit: a sample a sensor can give
+    state = jump(math.nextafter(step, 2.0 * step))
+    assert state.status is Status.INVALID_INPUT
+    assert "jumped by" in state.reason and "in one sample" in state.reason
+
+
+def test_the_first_reading_after_reset_is_compared_with_the_tare_reading():
+    tare = wrench((1.0, 2.0, -12.0), (0.1, 0.0, 0.2))
+    sup = Supervisor(SupervisorParams())
+    sup.reset(tare)
+    assert sup.check_inputs(1e-3, 0.0, tare + wrench((50.0, 0.0, 0.0))).status is (
+        Status.INVALID_INPUT
+    )
+    sup.reset()  # no tare reading: the first sample is checked against the range only
+    assert sup.check_inputs(1e-3, 0.0, tare + wrench((50.0, 0.0, 0.0))).status is Status.RUNNING
+
+
+@pytest.mark.parametrize("bad", [wrench((401.0, 0.0, 0.0)), wrench(m=(0.0, 0.0, 1e9))])
+def test_reset_refuses_a_tare_reading_outside_the_sensors_range(bad):
+    with pytest.raises(ValueError, match=r"^wrench_sensor at reset: F/T"):
+        Supervisor(SupervisorParams()).reset(bad)
+
+
+def test_a_reading_repeated_too_often_is_a_frozen_stream():
+    sup = Supervisor(SupervisorParams(max_repeated_readings=3))
+    frozen = wrench((3.0, -1.0, 12.0))
+    statuses = [sup.check_inputs(1e-3, 0.0, frozen).status for _ in range(5)]
+    assert statuses[:4] == [Status.RUNNING] * 4  # the first reading and 3 repeats
+    assert statuses[4] is Status.INVALID_INPUT
+    assert "unchanged for 4 samples (at most 3): a frozen sensor stream" in sup.state.reason
+    # Any change of any axis restarts the count.
+    sup = Supervisor(SupervisorParams(max_repeated_readings=3))
+    for k in range(20):
+        reading = frozen.copy()
+        reading[5] += 1e-12 * (k // 3)  # each value three times in a row
+        assert sup.check_inputs(1e-3, 0.0, reading).status is Status.RUNNING
+    # Off by default: a noise-free reading may repeat.
+    sup = Supervisor(SupervisorParams())
+    assert run(sup, 1.0, frozen, MOVING).status is Status.RUNNING
+
+
+# --- dt and input age (issue 14, defect 3) ---------------------------------------------------
+
+
+@pytest.mark.parametrize("dt", [0.0, -1e-3, 0.0100001, 0.1, 1e300, math.inf, math.nan])
+def test_a_dt_outside_0_to_max_dt_s_is_invalid_input(dt):
+    state = Supervisor(SupervisorParams()).check_inputs(dt, 0.0, wrench())
+    assert state.status is Status.INVALID_INPUT
+    assert state.reason.startswith("dt must be in (0, 10 ms], got ")
+    assert Supervisor(SupervisorParams()).check_inputs(0.01, 0.0, wrench()).status is (
+        Status.RUNNING
+    )
+
+
+def test_a_negative_input_age_is_invalid_input():
+    state = Supervisor(SupervisorParams()).check_inputs(1e-3, -5.0, wrench())
+    assert state.status is Status.INVALID_INPUT
+    assert state.reason == "input age must be >= 0 s, got -5 s"
+    assert Supervisor(SupervisorParams()).check_inputs(1e-3, 0.0, wrench()).status is (
+        Status.RUNNING
+    )
+
+
+# --- escalation and outputs ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "inputs, status",
+    [
+        ((1e-3, 0.0, wrench((math.nan, 0.0, 0.0))), Status.INVALID_INPUT),
+        ((0.5, 0.0, wrench()), Status.INVALID_INPUT),
+        ((1e-3, 0.0, wrench((1e5, 0.0, 0.0))), Status.INVALID_INPUT),
+        ((1e-3, 0.02, wrench()), Status.STALE_INPUT),
+    ],
+)
+def test_an_invalid_input_during_a_compliant_stop_escalates_it(inputs, status):
+    """A force limit keeps the admittance yielding; what it would yield to must still be a
+    valid reading. The compliant stop becomes a safe stop and the reason keeps both."""
+    sup = Supervisor(SupervisorParams())
+    assert sup.step(1e-3, wrench((90.0, 0.0, 0.0)), STILL).status is Status.FORCE_LIMIT
+    assert sup.check_inputs(1e-3, 0.0, wrench()).status is Status.FORCE_LIMIT  # valid: kept
+    state = sup.check_inputs(*inputs)
+    assert state.status is status
+    assert state.reason.endswith("(during force_limit: contact force 90.0 N exceeds 80.0 N)")
+    # A safe stop is final: later inputs, valid or not, keep it.
+    assert sup.check_inputs(1e-3, 0.0, wrench((math.nan, 0.0, 0.0))) == state
+    assert sup.check_inputs(1e-3, 0.0, wrench()) == state
+
+
+def test_non_finite_commands_are_an_invalid_output():
+    sup = Supervisor(SupervisorParams())
+    twist, qdot, tau = np.zeros(6), np.zeros(10), np.zeros(7)
+    assert sup.check_outputs(twist, qdot, tau).status is Status.RUNNING
+    bad_tau = tau.copy()
+    bad_tau[3] = math.nan
+    state = sup.check_outputs(twist, qdot, bad_tau)
+    assert state.status is Status.INVALID_OUTPUT
+    assert state.reason == "non-finite command (tau): not sent"
+    assert not state.status.holds_compliant
+    assert sup.check_outputs(twist, qdot, tau) == state  # latched
+    sup = Supervisor(SupervisorParams())
+    huge = np.full(6, 1e308)  # finite, but no command: their sum overflows
+    assert "a sum beyond 1e308" in sup.check_outputs(huge, qdot, tau).reason
+    # During a compliant stop the commands still flow, and are still checked.
+    sup = Supervisor(SupervisorParams())
+    sup.step(1e-3, wrench((90.0, 0.0, 0.0)), STILL)
+    assert sup.check_outputs(twist, qdot, tau).status is Status.FORCE_LIMIT
+    assert sup.check_outputs(np.full(6, math.inf), qdot, tau).status is Status.INVALID_OUTPUT
