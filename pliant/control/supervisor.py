@@ -1,8 +1,9 @@
 """Supervisor: decides each tick whether the operation may go on, and if not, why it stopped.
 
-Checks, in order of precedence: invalid inputs (NaN/inf, a dt outside (0, ``max_dt_s``], a
-negative input age, an F/T reading outside the sensor's range, one that jumps further in one
-sample than a contact force can, or one repeated unchanged for too long), stale inputs, the force
+Checks, in order of precedence: invalid inputs (a dt outside (0, ``max_dt_s``], NaN/inf, a
+negative input age, a joint velocity no joint reaches, an F/T reading outside the sensor's range,
+one that jumps further in one sample than the robot's contact forces do, or one repeated unchanged
+for too long), stale inputs, the force
 and moment limits, the path-length goal, and stall (the hand still while the force is high and no
 longer rising: the controller is blocked, e.g. by the robot's own limits); last, the tick's
 commands must be finite (invalid output). A stop latches until :meth:`Supervisor.reset`; an
@@ -89,15 +90,21 @@ class SupervisorParams:
             19 N in the paper's trials).
         torque_range_nm: the same for the moment axes [N·m], > torque_limit_nm; default 40 N·m.
         max_force_step_n: the largest change of a raw force axis from one reading to the next
-            [N], > 0; a larger jump is invalid input (no contact force changes that fast: 10 N
-            in 1 ms is 10 m/s of relative motion against a 10⁴ N/m grasp). None: not checked.
-            Default 10 N; the simulated trials at 1 kHz change by at most 1.4 N.
-        max_torque_step_nm: the same for the moment axes [N·m], > 0; default 1.5 N·m (10 N at
-            the 0.15 m from sensor to grasp; the trials change by at most 0.05 N·m).
+            [N], > 0; a larger jump is invalid input. None: not checked. Default 50 N: in the
+            simulated trials at 1 kHz the reading jumps by up to 15 N (the robot's own jerks,
+            as a velocity-damper row switches on), a true contact force cannot do much more,
+            and a jump the filter and the admittance would absorb (a 50 N sample moves the
+            hand by f dt / D = 0.3 mm) need not stop the robot.
+        max_torque_step_nm: the same for the moment axes [N·m], > 0; default 5 N·m (the trials
+            jump by up to 0.8 N·m).
         max_repeated_readings: an F/T reading repeated unchanged (all six axes, bit for bit)
             more than this many times in a row is a frozen sensor stream, invalid input; an
             integer ≥ 1, or None (default): not checked. A real sensor's noise never repeats
             six axes exactly; a noise-free reading (a test, a simulator without noise) does.
+        joint_speed_range: a measured joint velocity beyond ± this on any joint is invalid
+            input [rad/s; m/s for the base's x, y and a prismatic joint], > 0, or None: not
+            checked. Default 10: no joint of a mobile manipulator moves that fast (the trials
+            measure at most 1.9); an encoder glitch of 0.2 rad reads as 200 rad/s for a tick.
     """
 
     force_limit_n: float = 80.0
@@ -111,9 +118,10 @@ class SupervisorParams:
     max_dt_s: float = 0.01
     force_range_n: float | None = 400.0
     torque_range_nm: float | None = 40.0
-    max_force_step_n: float | None = 10.0
-    max_torque_step_nm: float | None = 1.5
+    max_force_step_n: float | None = 50.0
+    max_torque_step_nm: float | None = 5.0
     max_repeated_readings: int | None = None
+    joint_speed_range: float | None = 10.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -134,6 +142,7 @@ class SupervisorParams:
             "torque_range_nm",
             "max_force_step_n",
             "max_torque_step_nm",
+            "joint_speed_range",
         ):
             if getattr(self, name) is not None:
                 set_(self, name, checks.positive(name, getattr(self, name)))
@@ -150,6 +159,11 @@ class SupervisorParams:
                     f"{sensor_range} must exceed {limit} ({getattr(self, limit):g} {unit}): "
                     f"a limit beyond the sensor's range is never seen, got {value:g} {unit}"
                 )
+
+
+def _index(values: list[float], magnitude: float) -> int:
+    """The index of the first of ``values`` whose magnitude is ``magnitude``."""
+    return next(i for i, value in enumerate(values) if abs(value) == magnitude)
 
 
 class SupervisorState(NamedTuple):
@@ -172,6 +186,8 @@ class Supervisor:
         self._torque_step = inf if params.max_torque_step_nm is None else params.max_torque_step_nm
         repeats = params.max_repeated_readings
         self._max_repeats = inf if repeats is None else repeats
+        speed = params.joint_speed_range
+        self._joint_speed = inf if speed is None else speed
         self.reset()
 
     def reset(self, wrench_sensor: np.ndarray | None = None) -> None:
@@ -229,7 +245,13 @@ class Supervisor:
         return ""
 
     def check_inputs(
-        self, dt: float, input_age_s: float, wrench_sensor: np.ndarray, *signals: np.ndarray
+        self,
+        dt: float,
+        input_age_s: float,
+        wrench_sensor: np.ndarray,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        tau_ff: np.ndarray,
     ) -> SupervisorState:
         """First check of a tick, before any input reaches a filter: invalid and stale inputs.
 
@@ -240,9 +262,10 @@ class Supervisor:
             dt: timestep in [s]; valid in (0, ``max_dt_s``].
             input_age_s: age of the oldest input used this tick [s]; valid ≥ 0.
             wrench_sensor: the raw F/T reading, sensor frame, shape (6,) [N, N·m]: checked
-                for range, jumps and repetition too.
-            signals: the other raw inputs of the tick (joint positions, velocities,
-                feed-forward...), each a float array.
+                for range, jumps and repetition.
+            q: measured joint positions, shape (n,) [m, rad].
+            qdot: measured joint velocities, shape (n,) [m/s, rad/s]: checked for range.
+            tau_ff: the feed-forward torques, shape (n_arm,) [N·m].
         """
         status = self._state.status
         if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
@@ -254,54 +277,64 @@ class Supervisor:
                 f"dt must be in (0, {p.max_dt_s * 1e3:g} ms], got {dt * 1e3:g} ms",
             )
         reading = wrench_sensor.tolist()
-        total = input_age_s + sum(reading)
-        for signal in signals:  # a NaN or inf anywhere makes the sum non-finite
-            total += sum(signal.tolist())
+        speeds = qdot.tolist()
+        # A NaN or inf anywhere makes the sum non-finite.
+        total = input_age_s + sum(reading) + sum(speeds) + sum(q.tolist()) + sum(tau_ff.tolist())
         if not math.isfinite(total):
             return self._stop(Status.INVALID_INPUT, "non-finite input (NaN or inf)")
         if input_age_s < 0.0:
             return self._stop(
                 Status.INVALID_INPUT, f"input age must be >= 0 s, got {input_age_s:g} s"
             )
+        if speeds:
+            speed = max(max(speeds), -min(speeds))
+            if speed > self._joint_speed:
+                return self._stop(
+                    Status.INVALID_INPUT,
+                    f"joint velocity reading {speed:.3g} on joint {_index(speeds, speed)}, "
+                    f"beyond ±{self._joint_speed:g} (rad/s or m/s): an encoder fault",
+                )
+        fault = self._out_of_range(reading) or self._implausible(reading)
+        if fault:
+            return self._stop(Status.INVALID_INPUT, fault)
         if input_age_s > p.max_input_age_s:
             return self._stop(
                 Status.STALE_INPUT,
                 f"input age {input_age_s * 1e3:.1f} ms exceeds {p.max_input_age_s * 1e3:.1f} ms",
             )
-        fault = self._out_of_range(reading)
-        if fault:
-            return self._stop(Status.INVALID_INPUT, fault)
+        return self._state
+
+    def _implausible(self, reading: list[float]) -> str:
+        """Why a raw F/T reading (6 floats) cannot follow the previous one ("" if it can): a
+        jump no contact force makes in one sample, or the same six numbers too often."""
         last = self._last_reading
         self._last_reading = reading
         if last is None:
-            return self._state
+            return ""
         if reading == last:
             self._repeats += 1
             if self._repeats > self._max_repeats:
-                return self._stop(
-                    Status.INVALID_INPUT,
+                return (
                     f"F/T reading unchanged for {self._repeats} samples (at most "
-                    f"{p.max_repeated_readings}): a frozen sensor stream",
+                    f"{self.params.max_repeated_readings}): a frozen sensor stream"
                 )
-            return self._state
+            return ""
         self._repeats = 0
         fx, fy, fz, mx, my, mz = reading
         lfx, lfy, lfz, lmx, lmy, lmz = last
         jump = max(abs(fx - lfx), abs(fy - lfy), abs(fz - lfz))
         if jump > self._force_step:
-            return self._stop(
-                Status.INVALID_INPUT,
+            return (
                 f"F/T force reading jumped by {jump:.3g} N in one sample (at most "
-                f"{self._force_step:g} N): a sensor fault, or the contact lost",
+                f"{self._force_step:g} N): a sensor fault or a contact lost under load"
             )
         jump = max(abs(mx - lmx), abs(my - lmy), abs(mz - lmz))
         if jump > self._torque_step:
-            return self._stop(
-                Status.INVALID_INPUT,
+            return (
                 f"F/T moment reading jumped by {jump:.3g} N·m in one sample (at most "
-                f"{self._torque_step:g} N·m): a sensor fault, or the contact lost",
+                f"{self._torque_step:g} N·m): a sensor fault or a contact lost under load"
             )
-        return self._state
+        return ""
 
     def check_outputs(
         self, twist: np.ndarray, qdot_d: np.ndarray, tau: np.ndarray

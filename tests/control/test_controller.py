@@ -738,20 +738,35 @@ def test_one_absurd_ft_sample_stops_the_robot_instead_of_moving_it(spike_n):
 @pytest.mark.parametrize(
     "axis, spike, needle",
     [
-        (1, 30.0, "F/T force reading jumped by 30 N in one sample (at most 10 N)"),
+        (1, 60.0, "F/T force reading jumped by 60 N in one sample (at most 50 N)"),
         (2, -150.0, "F/T force reading jumped by 150 N"),
-        (4, 3.0, "F/T moment reading jumped by 3 N·m in one sample (at most 1.5 N·m)"),
+        (4, 6.0, "F/T moment reading jumped by 6 N·m in one sample (at most 5 N·m)"),
         (5, 41.0, "F/T moment reading 41 N·m on a sensor axis, outside the sensor's range"),
     ],
 )
 def test_a_reading_no_contact_force_could_give_is_invalid_input(axis, spike, needle):
-    """Within the sensor's range but sudden: 30 N more in 1 ms would take 30 m/s of relative
-    motion against a 10⁴ N/m grasp. Refused as a sensor fault (or a contact lost)."""
+    """Within the sensor's range but sudden: the robot's own jerks move the simulated reading
+    by at most 15 N in one sample. Refused as a sensor fault."""
     ctrl = started()
     still_step(ctrl, (5.0, 0.0, 0.0))
     out = spiked(ctrl, spike, axis)
     assert_safe_stop(out, Status.INVALID_INPUT)
     assert needle in out.supervisor.reason, out.supervisor.reason
+
+
+def test_an_encoder_glitch_is_refused_before_the_joint_pd_acts_on_it():
+    """0.2 rad off for one sample reads as 200 rad/s: a safe stop holding the reference, not
+    a saturated torque towards the glitched angle."""
+    ctrl = started()
+    still_step(ctrl)
+    q_d = ctrl.joint_pd.q_d.copy()
+    inputs = _valid_inputs()
+    inputs["q"][N_BASE + 3] += 0.2
+    inputs["qdot"][N_BASE + 3] = 0.2 / DT
+    out = ctrl.step(DT, **inputs)
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert "joint velocity reading 200 on joint 6" in out.supervisor.reason
+    np.testing.assert_array_equal(ctrl.joint_pd.q_d, q_d)
 
 
 def test_a_spike_during_a_force_limit_stop_is_not_yielded_to():
@@ -818,8 +833,9 @@ def test_a_non_finite_command_from_the_kinematics_is_never_sent():
 
 def test_a_safe_stop_sends_finite_torques_even_from_absurd_finite_joint_readings():
     """Stale inputs whose (finite) joint readings overflow the PD's hold: P (q_d − q) = +inf,
-    D (0 − q̇) = −inf, their sum NaN; the stop sends the clipped feed-forward instead."""
-    ctrl = started()
+    D (0 − q̇) = −inf, their sum NaN; the stop sends the clipped feed-forward instead. (With
+    the joint-speed check off: it would refuse q̇ = 1e308 first.)"""
+    ctrl = started(make_params(supervisor=SupervisorParams(joint_speed_range=None)))
     q, qdot = Q0.copy(), np.zeros(N)
     q[N_BASE], qdot[N_BASE] = -1e306, 1e308
     raw = reading(ROBOT.evaluate(Q0).R_world_hand)

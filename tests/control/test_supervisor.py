@@ -10,6 +10,12 @@ from pliant.control.supervisor import Status, Supervisor, SupervisorParams
 
 STILL = np.zeros(3)
 MOVING = np.array([0.02, 0.0, 0.0])
+Q, QDOT, TAU = np.zeros(10), np.zeros(10), np.zeros(7)  # joint inputs of a robot at rest
+
+
+def check(sup, w, *, dt=1e-3, age=0.0, q=Q, qdot=QDOT, tau=TAU):
+    """``sup.check_inputs`` on a tick's raw inputs (by default a robot at rest)."""
+    return sup.check_inputs(dt, age, w, q, qdot, tau)
 
 
 def wrench(f=(0.0, 0.0, 0.0), m=(0.0, 0.0, 0.0)):
@@ -19,7 +25,7 @@ def wrench(f=(0.0, 0.0, 0.0), m=(0.0, 0.0, 0.0)):
 def run(sup, seconds, w, v, dt=1e-3):
     state = sup.state
     for _ in range(round(seconds / dt)):
-        sup.check_inputs(dt, 0.0, w, v)
+        check(sup, w, dt=dt)
         state = sup.step(dt, w, v)
     return state
 
@@ -96,26 +102,33 @@ def test_a_force_rising_slower_than_the_threshold_still_stalls():
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
-def test_non_finite_inputs_stop_without_holding_compliant(bad):
-    for signals in ((wrench((bad, 0.0, 0.0)), MOVING), (wrench(), np.array([0.0, bad, 0.0]))):
-        sup = Supervisor(SupervisorParams())
-        state = sup.check_inputs(1e-3, 0.0, *signals)
-        assert state.status is Status.INVALID_INPUT
-        assert "non-finite" in state.reason
-        assert not state.status.holds_compliant
-        # Latched: the second check of the tick keeps the verdict.
-        assert sup.step(1e-3, wrench(), MOVING).status is Status.INVALID_INPUT
+@pytest.mark.parametrize("where", ["wrench", "q", "qdot", "tau_ff", "age"])
+def test_non_finite_inputs_stop_without_holding_compliant(bad, where):
+    signals = {"wrench": wrench(), "q": Q.copy(), "qdot": QDOT.copy(), "tau": TAU.copy()}
+    age = bad if where == "age" else 0.0
+    if where != "age":
+        signals["tau" if where == "tau_ff" else where][2] = bad
     sup = Supervisor(SupervisorParams())
-    assert sup.check_inputs(bad, 0.0, wrench()).status is Status.INVALID_INPUT
-    assert Supervisor(SupervisorParams()).check_inputs(0.0, 0.0, wrench()).status is (
-        Status.INVALID_INPUT
-    )
+    w = signals.pop("wrench")
+    state = check(sup, w, **signals, age=age)
+    assert state.status is Status.INVALID_INPUT
+    assert "non-finite" in state.reason
+    assert not state.status.holds_compliant
+    # Latched: the second check of the tick keeps the verdict.
+    assert sup.step(1e-3, wrench(), MOVING).status is Status.INVALID_INPUT
+
+
+@pytest.mark.parametrize("dt", [math.nan, math.inf, -math.inf, 0.0])
+def test_a_non_finite_or_zero_dt_is_invalid_input(dt):
+    state = check(Supervisor(SupervisorParams()), wrench(), dt=dt)
+    assert state.status is Status.INVALID_INPUT
+    assert state.reason.startswith("dt must be")
 
 
 def test_stale_inputs_stop():
     sup = Supervisor(SupervisorParams(max_input_age_s=0.005))
-    assert sup.check_inputs(1e-3, 0.004, wrench(), MOVING).status is Status.RUNNING
-    state = sup.check_inputs(1e-3, 0.02, wrench(), MOVING)
+    assert check(sup, wrench(), age=0.004).status is Status.RUNNING
+    state = check(sup, wrench(), age=0.02)
     assert state.status is Status.STALE_INPUT
     assert "20.0 ms" in state.reason
 
@@ -138,6 +151,7 @@ def test_rejects_bad_parameters():
         ("max_torque_step_nm", -1.0),
         ("max_repeated_readings", 0),
         ("max_repeated_readings", 2.5),
+        ("joint_speed_range", 0.0),
     ):
         with pytest.raises(ValueError, match=f"^{name} "):
             SupervisorParams(**{name: value})
@@ -164,28 +178,26 @@ def test_a_limit_beyond_the_sensors_range_is_refused(kwargs, message):
 def test_a_reading_beyond_the_sensors_range_on_any_axis_is_invalid(axis, limit):
     at_range = np.zeros(6)
     at_range[axis] = limit
-    assert Supervisor(SupervisorParams()).check_inputs(1e-3, 0.0, at_range).status is (
-        Status.RUNNING
-    )
+    assert check(Supervisor(SupervisorParams()), at_range).status is Status.RUNNING
     beyond = at_range.copy()
     beyond[axis] = math.nextafter(limit, 2.0 * limit)
-    state = Supervisor(SupervisorParams()).check_inputs(1e-3, 0.0, beyond)
+    state = check(Supervisor(SupervisorParams()), beyond)
     assert state.status is Status.INVALID_INPUT
     assert "outside the sensor's range" in state.reason
     assert not state.status.holds_compliant
     off = SupervisorParams(force_range_n=None, torque_range_nm=None)
-    assert Supervisor(off).check_inputs(1e-3, 0.0, 1e6 * beyond).status is Status.RUNNING
+    assert check(Supervisor(off), 1e6 * beyond).status is Status.RUNNING
 
 
-@pytest.mark.parametrize("axis, step", [(1, 10.0), (4, 1.5)])
+@pytest.mark.parametrize("axis, step", [(1, 50.0), (4, 5.0)])
 def test_a_jump_beyond_the_step_limit_in_one_sample_is_invalid(axis, step):
     def jump(size: float) -> Status:
         sup = Supervisor(SupervisorParams())
-        base = wrench((12.0, -3.0, 20.0), (0.5, 0.2, -0.1))
-        sup.check_inputs(1e-3, 0.0, base)
+        base = wrench((12.0, -3.0, 20.0), (0.5, 0.2, -1.0))
+        check(sup, base)
         moved = base.copy()
         moved[axis] -= size
-        return sup.check_inputs(1e-3, 0.0, moved)
+        return check(sup, moved)
 
     assert jump(step).status is Status.RUNNING  # at the limit: a sample a sensor can give
     state = jump(math.nextafter(step, 2.0 * step))
@@ -197,11 +209,9 @@ def test_the_first_reading_after_reset_is_compared_with_the_tare_reading():
     tare = wrench((1.0, 2.0, -12.0), (0.1, 0.0, 0.2))
     sup = Supervisor(SupervisorParams())
     sup.reset(tare)
-    assert sup.check_inputs(1e-3, 0.0, tare + wrench((50.0, 0.0, 0.0))).status is (
-        Status.INVALID_INPUT
-    )
+    assert check(sup, tare + wrench((60.0, 0.0, 0.0))).status is Status.INVALID_INPUT
     sup.reset()  # no tare reading: the first sample is checked against the range only
-    assert sup.check_inputs(1e-3, 0.0, tare + wrench((50.0, 0.0, 0.0))).status is Status.RUNNING
+    assert check(sup, tare + wrench((60.0, 0.0, 0.0))).status is Status.RUNNING
 
 
 @pytest.mark.parametrize("bad", [wrench((401.0, 0.0, 0.0)), wrench(m=(0.0, 0.0, 1e9))])
@@ -213,7 +223,7 @@ def test_reset_refuses_a_tare_reading_outside_the_sensors_range(bad):
 def test_a_reading_repeated_too_often_is_a_frozen_stream():
     sup = Supervisor(SupervisorParams(max_repeated_readings=3))
     frozen = wrench((3.0, -1.0, 12.0))
-    statuses = [sup.check_inputs(1e-3, 0.0, frozen).status for _ in range(5)]
+    statuses = [check(sup, frozen).status for _ in range(5)]
     assert statuses[:4] == [Status.RUNNING] * 4  # the first reading and 3 repeats
     assert statuses[4] is Status.INVALID_INPUT
     assert "unchanged for 4 samples (at most 3): a frozen sensor stream" in sup.state.reason
@@ -222,10 +232,27 @@ def test_a_reading_repeated_too_often_is_a_frozen_stream():
     for k in range(20):
         reading = frozen.copy()
         reading[5] += 1e-12 * (k // 3)  # each value three times in a row
-        assert sup.check_inputs(1e-3, 0.0, reading).status is Status.RUNNING
+        assert check(sup, reading).status is Status.RUNNING
     # Off by default: a noise-free reading may repeat.
     sup = Supervisor(SupervisorParams())
     assert run(sup, 1.0, frozen, MOVING).status is Status.RUNNING
+
+
+@pytest.mark.parametrize("joint", [0, 4, 9])
+def test_a_joint_velocity_no_joint_reaches_is_an_encoder_fault(joint):
+    """An encoder glitch of 0.2 rad reads as 200 rad/s for one tick: refused before the joint
+    PD turns it into a torque jerk (in the simulated trials the fastest reading is 1.9)."""
+    qdot = QDOT.copy()
+    qdot[joint] = -10.0
+    assert check(Supervisor(SupervisorParams()), wrench(), qdot=qdot).status is Status.RUNNING
+    qdot[joint] = -200.0
+    state = check(Supervisor(SupervisorParams()), wrench(), qdot=qdot)
+    assert state.status is Status.INVALID_INPUT
+    assert state.reason == (
+        f"joint velocity reading 200 on joint {joint}, beyond ±10 (rad/s or m/s): an encoder fault"
+    )
+    off = SupervisorParams(joint_speed_range=None)
+    assert check(Supervisor(off), wrench(), qdot=qdot).status is Status.RUNNING
 
 
 # --- dt and input age (issue 14, defect 3) ---------------------------------------------------
@@ -233,47 +260,44 @@ def test_a_reading_repeated_too_often_is_a_frozen_stream():
 
 @pytest.mark.parametrize("dt", [0.0, -1e-3, 0.0100001, 0.1, 1e300, math.inf, math.nan])
 def test_a_dt_outside_0_to_max_dt_s_is_invalid_input(dt):
-    state = Supervisor(SupervisorParams()).check_inputs(dt, 0.0, wrench())
+    state = check(Supervisor(SupervisorParams()), wrench(), dt=dt)
     assert state.status is Status.INVALID_INPUT
     assert state.reason.startswith("dt must be in (0, 10 ms], got ")
-    assert Supervisor(SupervisorParams()).check_inputs(0.01, 0.0, wrench()).status is (
-        Status.RUNNING
-    )
+    assert check(Supervisor(SupervisorParams()), wrench(), dt=0.01).status is Status.RUNNING
 
 
 def test_a_negative_input_age_is_invalid_input():
-    state = Supervisor(SupervisorParams()).check_inputs(1e-3, -5.0, wrench())
+    state = check(Supervisor(SupervisorParams()), wrench(), age=-5.0)
     assert state.status is Status.INVALID_INPUT
     assert state.reason == "input age must be >= 0 s, got -5 s"
-    assert Supervisor(SupervisorParams()).check_inputs(1e-3, 0.0, wrench()).status is (
-        Status.RUNNING
-    )
+    assert check(Supervisor(SupervisorParams()), wrench()).status is Status.RUNNING
 
 
 # --- escalation and outputs ------------------------------------------------------------------
 
 
 @pytest.mark.parametrize(
-    "inputs, status",
+    "dt, age, reading, status",
     [
-        ((1e-3, 0.0, wrench((math.nan, 0.0, 0.0))), Status.INVALID_INPUT),
-        ((0.5, 0.0, wrench()), Status.INVALID_INPUT),
-        ((1e-3, 0.0, wrench((1e5, 0.0, 0.0))), Status.INVALID_INPUT),
-        ((1e-3, 0.02, wrench()), Status.STALE_INPUT),
+        (1e-3, 0.0, wrench((math.nan, 0.0, 0.0)), Status.INVALID_INPUT),
+        (0.5, 0.0, wrench(), Status.INVALID_INPUT),
+        (1e-3, 0.0, wrench((1e5, 0.0, 0.0)), Status.INVALID_INPUT),
+        (1e-3, 0.02, wrench(), Status.STALE_INPUT),
     ],
 )
-def test_an_invalid_input_during_a_compliant_stop_escalates_it(inputs, status):
+def test_an_invalid_input_during_a_compliant_stop_escalates_it(dt, age, reading, status):
     """A force limit keeps the admittance yielding; what it would yield to must still be a
     valid reading. The compliant stop becomes a safe stop and the reason keeps both."""
     sup = Supervisor(SupervisorParams())
     assert sup.step(1e-3, wrench((90.0, 0.0, 0.0)), STILL).status is Status.FORCE_LIMIT
-    assert sup.check_inputs(1e-3, 0.0, wrench()).status is Status.FORCE_LIMIT  # valid: kept
-    state = sup.check_inputs(*inputs)
+    valid = check(sup, wrench())
+    assert valid.status is Status.FORCE_LIMIT  # a valid input keeps the compliant stop
+    state = check(sup, reading, dt=dt, age=age)
     assert state.status is status
     assert state.reason.endswith("(during force_limit: contact force 90.0 N exceeds 80.0 N)")
     # A safe stop is final: later inputs, valid or not, keep it.
-    assert sup.check_inputs(1e-3, 0.0, wrench((math.nan, 0.0, 0.0))) == state
-    assert sup.check_inputs(1e-3, 0.0, wrench()) == state
+    assert check(sup, wrench((math.nan, 0.0, 0.0))) == state
+    assert check(sup, wrench()) == state
 
 
 def test_non_finite_commands_are_an_invalid_output():
