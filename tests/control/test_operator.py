@@ -8,13 +8,18 @@ import pytest
 from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.operator import MechanismOperator, OperatorParams
+from pliant.control.wrench import WrenchConditioningParams
 from tests.control.toy_drawer import run_toy_drawer
 
 AXIS = np.array([-1.0, 0.0, 0.0])  # the drawer opens towards the robot
 D0 = np.array([-math.sin(math.pi / 4), 0.0, -math.sin(math.pi / 4)])  # 45° off, downward
 
 
-def make_operator(project: bool, paper_estimator: bool = False) -> MechanismOperator:
+def make_operator(
+    project: bool,
+    paper_estimator: bool = False,
+    conditioning: WrenchConditioningParams | None = None,
+) -> MechanismOperator:
     estimator = (
         DirectionEstimatorParams.paper(0.5, D0)
         if paper_estimator
@@ -25,6 +30,7 @@ def make_operator(project: bool, paper_estimator: bool = False) -> MechanismOper
             v_d_m_s=0.03,
             estimator=estimator,
             translation=TranslationalAdmittanceParams(project=project),
+            conditioning=WrenchConditioningParams() if conditioning is None else conditioning,
         )
     )
 
@@ -90,6 +96,25 @@ def test_projection_removes_the_persistent_perpendicular_force():
     # Before break-away both push along d0: f∥ and f⊥ rise with about the same slope.
     rising = slice(100, 400)
     np.testing.assert_allclose(-plain.f_par[rising], plain.f_perp[rising], rtol=0.05)
+
+
+def test_the_default_wrench_filter_keeps_a_stiff_contact_stable():
+    """Why the default low-pass is 100 Hz and not lower: its lag costs the admittance phase on
+    a stiff contact (M = 5 kg on 5·10⁴ N/m: a 16 Hz mode with ζ = 0.15). At 30 Hz the toy
+    drawer diverges; at 100 Hz it opens as without a filter."""
+
+    def opened(cutoff_hz):
+        operator = make_operator(True, conditioning=WrenchConditioningParams(cutoff_hz=cutoff_hz))
+        with np.errstate(all="ignore"):  # the diverging run overflows
+            trace = run_toy_drawer(operator, AXIS, seconds=4.0, grasp_stiffness_n_m=5e4)
+        return trace.opening[-1], float(np.abs(trace.f_perp[-1000:]).max())
+
+    unfiltered, default = opened(None), opened(WrenchConditioningParams().cutoff_hz)
+    assert 0.08 < unfiltered[0] < 0.1 and unfiltered[1] < 1.0
+    assert default[0] == pytest.approx(unfiltered[0], abs=2e-3)
+    assert default[1] < 3.0
+    _, slow_f_perp = opened(30.0)
+    assert not slow_f_perp < 1e3, f"at 30 Hz the contact must go unstable, got {slow_f_perp} N"
 
 
 def test_rejects_bad_parameters():

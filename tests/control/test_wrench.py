@@ -174,18 +174,29 @@ def test_low_pass_is_exact_for_any_dt_split() -> None:
     np.testing.assert_allclose(out_two, out_one, rtol=1e-12)
 
 
-def test_no_filter_by_default() -> None:
+def test_the_default_is_a_100_hz_low_pass_and_none_turns_it_off() -> None:
+    """Issue 14: the wrench had no low-pass by default. 100 Hz: a sample that passes the
+    supervisor's checks counts 47 % at 1 kHz; lower would cost the admittance its margin on a
+    stiff contact (tests/control/test_operator.py)."""
+    assert WrenchConditioningParams().cutoff_hz == 100.0
     cond = WrenchConditioner(WrenchConditioningParams())
     cond.step(1e-3, np.zeros(6), np.eye(3))
-    np.testing.assert_allclose(cond.step(1e-3, np.ones(6), np.eye(3)), np.ones(6))
-    assert cond.filter_state is None
+    alpha = 1.0 - math.exp(-2.0 * math.pi * 100.0 * 1e-3)
+    np.testing.assert_allclose(cond.step(1e-3, np.ones(6), np.eye(3)), alpha, rtol=1e-12)
+    assert alpha == pytest.approx(0.47, abs=0.005)
+    unfiltered = WrenchConditioner(WrenchConditioningParams(cutoff_hz=None))
+    unfiltered.step(1e-3, np.zeros(6), np.eye(3))
+    np.testing.assert_allclose(unfiltered.step(1e-3, np.ones(6), np.eye(3)), np.ones(6))
+    assert unfiltered.filter_state is None
 
 
 # --- deadbands ---------------------------------------------------------------------------------
 
 
 def test_deadband_hand_worked() -> None:
-    cond = WrenchConditioner(WrenchConditioningParams(force_deadband_n=1.0, torque_deadband_nm=0.1))
+    cond = WrenchConditioner(
+        WrenchConditioningParams(cutoff_hz=None, force_deadband_n=1.0, torque_deadband_nm=0.1)
+    )
     out = cond.step(1e-3, np.array([1.8, 2.4, 0.0, 0.0, 0.0, 0.05]), np.eye(3))
     # |f| = 3 → 2 along (0.6, 0.8, 0); |m| = 0.05 < 0.1 → 0.
     np.testing.assert_allclose(out, [1.2, 1.6, 0.0, 0.0, 0.0, 0.0], atol=1e-15)
@@ -194,7 +205,7 @@ def test_deadband_hand_worked() -> None:
 
 
 def test_deadband_is_continuous_at_threshold() -> None:
-    cond = WrenchConditioner(WrenchConditioningParams(force_deadband_n=2.0))
+    cond = WrenchConditioner(WrenchConditioningParams(cutoff_hz=None, force_deadband_n=2.0))
     u = np.array([2.0, -1.0, 2.0]) / 3.0
     for eps in (1e-3, 1e-6, 1e-9):
         for sign in (1.0, -1.0):
