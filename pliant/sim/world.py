@@ -18,6 +18,8 @@ start (:mod:`pliant.sim.stance`) has the hand already on the handle.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import mujoco
@@ -30,6 +32,8 @@ from pliant.sim.contacts import RobotContacts
 from pliant.sim.grasp import GraspParams, GraspSpring
 from pliant.sim.kinematics import MujocoKinematics, contiguous_index
 from pliant.sim.mechanisms import (
+    FURNITURE_CONAFFINITY,
+    FURNITURE_CONTYPE,
     LatchController,
     Mechanism,
     MechanismNames,
@@ -89,6 +93,14 @@ def standing_side(mechanism: Mechanism) -> np.ndarray:
     return side / norm
 
 
+class Obstacle(NamedTuple):
+    """A static box in the world (a crate, a wall), part of the furniture: the proximity
+    sensing sees it, the robot touching it is a collision."""
+
+    center_m: tuple[float, float, float]  # world frame [m]
+    half_size_m: tuple[float, float, float]  # half extents along the world axes [m], > 0
+
+
 class Measurement(NamedTuple):
     """What the controller may read in one tick."""
 
@@ -142,6 +154,13 @@ def _cross(
     return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
 
 
+def _checked(obstacle: Obstacle) -> Obstacle:
+    return Obstacle(
+        tuple(checks.vector("obstacle center_m", obstacle.center_m, 3).tolist()),
+        tuple(checks.positive_vector("obstacle half_size_m", obstacle.half_size_m, 3).tolist()),
+    )
+
+
 class World:
     """The robot, one mechanism and the grasp, stepped at the control period.
 
@@ -156,6 +175,7 @@ class World:
             encoders of the arm (1 = joint-side encoders), >= 1.
         approach: how the hand comes to the handle (:data:`pliant.sim.stance.APPROACHES`,
             or ``auto``: the first that gives a valid start).
+        obstacles: static boxes besides the mechanism (none by default).
 
     Raises:
         PlacementError: no valid start (the error names the constraint that failed).
@@ -175,6 +195,7 @@ class World:
         control_dt_s: float = 1e-3,
         encoder_gear_ratio: float = ENCODER_GEAR_RATIO,
         approach: str = "auto",
+        obstacles: Sequence[Obstacle] = (),
     ) -> None:
         self.mechanism = mechanism
         self.placement = placement if placement is not None else Placement()
@@ -183,6 +204,18 @@ class World:
         self.seed = seed
         spec = load_robot_spec()
         self.names: MechanismNames = add_mechanism(spec, mechanism)
+        self.obstacles = tuple(_checked(obstacle) for obstacle in obstacles)
+        static = spec.body(self.names.static_body)  # at the world origin, unrotated
+        for i, obstacle in enumerate(self.obstacles):
+            static.add_geom(
+                name=f"obstacle{i}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=obstacle.half_size_m,
+                pos=obstacle.center_m,
+                rgba=(0.55, 0.45, 0.35, 1.0),
+                contype=FURNITURE_CONTYPE,
+                conaffinity=FURNITURE_CONAFFINITY,
+            )
         # The fingers meet the moving part only at the grasp, which the spring models.
         spec.add_exclude(bodyname1=GRIPPER_BODY, bodyname2=self.names.moving_body)
         self.model = spec.compile()
@@ -200,6 +233,9 @@ class World:
         self.latch = LatchController(self.model, mechanism, self.names)
         self._grasp_site = self.robot.grasp_site_id
         self._handle_site = self.model.site(self.names.handle_site).id
+        joint = self.model.joint(self.names.joint)
+        self._joint, self._joint_qpos = int(joint.id), int(joint.qposadr[0])
+        self._joint_range = self.model.jnt_range[self._joint].copy()  # (2,) the end stops
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._contacts = RobotContacts(self.model)
@@ -243,6 +279,8 @@ class World:
         self.latch.update(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self.grasp_held = True
+        self.model.jnt_range[self._joint] = self._joint_range  # unlocked (lock_mechanism)
+        self._spring.params = self.grasp  # the grip's own strength (weaken_grasp)
         self._proximity.reset()
         self._spring.reset()
         self._grasp_wrench = np.zeros(6)
@@ -302,6 +340,17 @@ class World:
         """Let go of the handle (for scripted pushes and tests; a trial never calls it)."""
         self.grasp_held = False
         self._grasp_wrench = np.zeros(6)
+
+    def lock_mechanism(self) -> None:
+        """Jam the mechanism where it is: from now on it moves neither way (a fault to inject,
+        such as a drawer that catches half-way; :meth:`reset` frees it)."""
+        q = float(self.data.qpos[self._joint_qpos])
+        self.model.jnt_range[self._joint] = (q, q)
+
+    def weaken_grasp(self, release_force_n: float) -> None:
+        """The grip weakens: from now on the grasp is lost past ``release_force_n`` [N], > 0
+        (a fault to inject, such as a greasy handle; :meth:`reset` restores the grip)."""
+        self._spring.params = dataclasses.replace(self.grasp, release_force_n=release_force_n)
 
     def _apply_external_wrenches(self) -> None:
         """The grasp spring on gripper and handle, plus :attr:`handle_push_n` on the handle.

@@ -14,6 +14,7 @@ from pliant.sim.mechanisms import PRESETS, Latch, Revolute, cupboard_door, drawe
 from pliant.sim.sensors import ForceTorqueNoise
 from pliant.sim.stance import Placement, PlacementError
 from pliant.sim.world import (
+    Obstacle,
     World,
     standing_side,
 )
@@ -133,6 +134,65 @@ def test_self_clearance_is_the_arm_to_body_distance_and_negative_in_contact():
 def test_bad_parameters_fail_with_the_parameter_name():
     with pytest.raises(ValueError, match="control_dt_s"):
         World(drawer(), control_dt_s=0.0015)
+    with pytest.raises(ValueError, match=r"^obstacle half_size_m must be > 0 in every entry"):
+        World(drawer(), obstacles=[Obstacle((0.0, 0.0, 0.0), (0.1, 0.0, 0.1))])
+
+
+# ---------------------------------------------------------------------------- faults
+
+
+def _pushed_open(world, seconds, push_n=15.0):
+    """Push the drawer open by its handle for ``seconds`` with the arm held; its opening."""
+    world.handle_push_n = push_n * np.asarray(world.mechanism.axis)
+    holder = Holder(world)
+    for _ in range(round(seconds / world.control_dt_s)):
+        holder.tick()
+    return world.truth().mechanism.q
+
+
+def test_a_locked_mechanism_moves_neither_way_until_reset():
+    free = dataclasses.replace(drawer(), latch=Latch(0.0), friction_n=0.0)
+    world = World(free, noise=NO_NOISE)
+    world.release_grasp()  # the drawer alone: pushed by its handle
+    opened = _pushed_open(world, 0.3)
+    assert opened > 0.01, "the premise: a free drawer moves under 15 N"
+    world.lock_mechanism()
+    assert _pushed_open(world, 0.3) == pytest.approx(opened, abs=2e-4)
+    assert _pushed_open(world, 0.3, push_n=-15.0) == pytest.approx(opened, abs=2e-4)
+    world.reset()
+    world.release_grasp()
+    assert _pushed_open(world, 0.3) == pytest.approx(opened, abs=1e-6)  # free again
+
+
+def test_a_weakened_grasp_lets_go_at_its_new_force_until_reset():
+    free = dataclasses.replace(drawer(), latch=Latch(0.0), friction_n=0.0)
+    world = World(free, noise=NO_NOISE)
+    _pushed_open(world, 0.5)  # the held hand holds the pushed drawer: the grasp carries 15 N
+    assert world.grasp_held, "the 100 N grip holds 15 N"
+    assert np.linalg.norm(world.grasp_wrench[:3]) > 12.0
+    world.weaken_grasp(10.0)
+    _pushed_open(world, 0.05)
+    assert not world.grasp_held
+    world.reset()
+    _pushed_open(world, 0.5)
+    assert world.grasp_held, "reset restores the grip"
+
+
+def test_an_obstacle_is_furniture_the_base_sees_and_may_touch():
+    wall = Obstacle((-0.30, 0.0, 0.40), (0.05, 1.50, 0.40))  # behind the robot at the drawer
+    plain, walled = (
+        World(drawer(), noise=NO_NOISE),
+        World(drawer(), noise=NO_NOISE, obstacles=[wall]),
+    )
+    assert not walled.collisions()  # the stance keeps clear of it
+    seen = walled.measure().base_proximity
+    assert len(seen.distance_m) > len(plain.measure().base_proximity.distance_m)
+    behind = seen.direction_world[:, 0] > 0.9  # from the wall towards the robot: forward
+    assert behind.any() and seen.distance_m[behind].min() > 0.1
+    data = walled.data
+    data.qpos[walled.robot.qpos_adr[0]] = -0.10  # the base driven back into the wall
+    mujoco.mj_forward(walled.model, data)
+    assert any("obstacle0" in pair for pair in walled.collisions())
 
 
 # ---------------------------------------------------------------------------- set-up
