@@ -7,6 +7,7 @@
     pliant reproduce --trials 20 --out results/reproduce          # 3 × 20 trials, summary, figures
     pliant figures --out results/reproduce                        # the figures again
     pliant bench --suite smoke --workers 2                        # every method, random devices
+    pliant faults                                                 # fault injection, its table
     pliant view cupboard_door                                     # MuJoCo's viewer on the world
     pliant list                                                   # presets, methods, suites...
 
@@ -14,7 +15,8 @@ Exit codes: 0 success; 1 a failure of the machine, not of the input (no display 
 backend, a worker process died, trials that raised); 2 bad arguments or files (unknown
 preset, missing or invalid TOML, out-of-range values, an unwritable output, a set-up the robot
 cannot reach, a folder another run is using), with one line on stderr; 3 ``pliant run`` ran
-the trial but the mechanism did not open (its results are written); 130 interrupted (Ctrl-C).
+the trial but the mechanism did not open (its results are written), or a fault of ``pliant
+faults`` did not end as documented; 130 interrupted (Ctrl-C).
 Progress goes to stderr, results to stdout (``--json``: one JSON object).
 """
 
@@ -24,7 +26,7 @@ import sys
 
 import typer
 
-from pliant.cli import experiments, info, trial
+from pliant.cli import experiments, faults, info, trial
 
 app = typer.Typer(
     name="pliant",
@@ -40,6 +42,7 @@ app.command()(trial.run)
 app.command()(experiments.reproduce)
 app.command()(experiments.bench)
 app.command()(experiments.figures)
+app.command()(faults.faults)
 app.command()(info.view)
 app.command("list")(info.list_names)
 

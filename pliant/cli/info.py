@@ -10,6 +10,7 @@ import typer
 
 from pliant.cli.common import JsonOutput, Target, fail, load_target, print_json, say, target_world
 from pliant.experiments.families import FAMILIES
+from pliant.experiments.faults import FAULTS
 from pliant.experiments.methods import METHODS
 from pliant.experiments.statistics import plural
 from pliant.experiments.suites import SUITES
@@ -59,8 +60,9 @@ def view(target: Target) -> None:
 
 
 def _catalogue() -> dict[str, dict[str, str] | list[str]]:
-    """Every name the commands accept: presets, methods and suites with one line each, the
-    families (``bench --families``) and approaches (``run --approach``) by name."""
+    """Every name the commands accept: presets, methods, suites and faults (``faults
+    --fault``) with one line each, the families (``bench --families``) and approaches (``run
+    --approach``) by name."""
     return {
         "presets": {name: (make.__doc__ or "").split("\n")[0] for name, make in PRESETS.items()},
         "methods": {name: chosen.description for name, chosen in METHODS.items()},
@@ -68,13 +70,15 @@ def _catalogue() -> dict[str, dict[str, str] | list[str]]:
             name: f"{plural(spec.trials, 'trial')} over every family, seed {spec.seed}"
             for name, spec in SUITES.items()
         },
+        "faults": {name: fault.description for name, fault in FAULTS.items()},
         "families": list(FAMILIES),
         "approaches": [*APPROACHES, "auto"],
     }
 
 
 def list_names(json_output: JsonOutput = False) -> None:
-    """List the presets, methods, suites, families and approaches the commands accept."""
+    """List the presets, methods, suites, faults, families and approaches the commands
+    accept."""
     catalogue = _catalogue()
     if json_output:
         print_json(catalogue)

@@ -36,6 +36,13 @@ OBSTACLE_DAMPER = CollisionAvoidanceParams(
 BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d / k_b (1–5 cm)
 
 
+SUPERVISOR = SupervisorParams(max_repeated_readings=10)
+"""The supervisor of every trial: the library's limits and sensor checks (an F/T sensor of
+±400 N and ±40 N·m, jumps of at most 10 N and 1.5 N·m a sample), and a frozen-stream check: the
+simulated sensor's noise (0.1 N a sample) never repeats a reading, so one repeated ten times in
+a row (10 ms at 1 kHz, past the 5 ms after which a reported input age is stale) is a driver
+that no longer reads the sensor (``docs/faults.md``)."""
+
 LIMIT_MARGIN_FRACTION = 0.2
 """The null-space repulsion from a joint limit starts this share of the joint's range from it:
 early enough on long arcs (a lid, an oven door) for the redundancy to wind the arm away before a
@@ -64,7 +71,7 @@ def controller_params(
         v_d_m_s: attractor speed v_d [m/s].
         direction: where the direction comes from (see :mod:`pliant.experiments.methods`).
         project: use eq. (3) (True) or the plain eq. (1).
-        supervisor: limits and goal; defaults to :class:`SupervisorParams` defaults.
+        supervisor: limits and goal; :data:`SUPERVISOR` when None.
         fixed_base: control the arm alone (7 joints, the base stays put), as in Fig. 5.
         q_comfort_arm: the arm's comfort posture (8,) [rad, m]; :data:`Q_READY` when None.
     """
@@ -123,5 +130,5 @@ def controller_params(
         operator=operator,
         ik=ik,
         joint_pd=joint_pd,
-        supervisor=supervisor if supervisor is not None else SupervisorParams(),
+        supervisor=SUPERVISOR if supervisor is None else supervisor,
     )

@@ -25,7 +25,7 @@ from pliant import files
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
-from pliant.control.supervisor import Status, SupervisorParams
+from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
 from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
@@ -248,8 +248,47 @@ def _supervisor_outcome(status: Status) -> str:
         Status.STALLED: "stalled",
         Status.INVALID_INPUT: "unstable",
         Status.STALE_INPUT: "unstable",
+        Status.INVALID_OUTPUT: "unstable",
         Status.GOAL_REACHED: "opened",
     }[status]
+
+
+class TrialController(NamedTuple):
+    """The controller of a trial and what the loop needs beside it."""
+
+    controller: WholeBodyController  # reset on the world's first measurement
+    robot: MujocoKinematics  # the robot's own model: gravity feed-forward at the measured q
+    first: int  # the controller's q is the measured q[first:] (N_BASE with a fixed base)
+
+
+def trial_controller(spec: TrialSpec, world: World) -> TrialController:
+    """The controller of ``spec`` on ``world``: the method's direction source from d0, the one
+    parameter set (:func:`pliant.experiments.params.controller_params`), reset (and tared) on
+    the world's first measurement."""
+    t0 = world.truth().mechanism.t_world_handle
+    d0 = initial_direction(t0, spec.d0_error_rad, spec.d0_roll_rad) if spec.d0 is None else spec.d0
+    params = controller_params(
+        world.model,
+        spec.v_d_m_s,
+        method(spec.method).direction(spec.v_d_m_s, spec.window_s, d0),
+        project=bool(spec.project),
+        fixed_base=spec.fixed_base,
+        q_comfort_arm=world.q_start[N_BASE:],
+    )
+    first = N_BASE if spec.fixed_base else 0
+    # The controller knows the robot, not the world: kinematics of the robot model alone. The
+    # gravity feed-forward comes from the same model at the measured q; with the whole body
+    # that is the controller's own kinematics, whose evaluation at q then serves the tick too.
+    robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS)
+    kinematics = (
+        MujocoKinematics(robot_model(), GRASP_SITE, MANIPULATOR_JOINTS, SELF_COLLISION_PAIRS)
+        if spec.fixed_base
+        else robot
+    )
+    controller = WholeBodyController(params, kinematics)
+    m = world.measure()
+    controller.reset(m.q[first:], m.wrench_sensor)
+    return TrialController(controller, robot, first)
 
 
 def run_trial(
@@ -269,30 +308,7 @@ def run_trial(
     started = time.perf_counter()
     if world is None:
         world = build_world(spec)
-    t0 = world.truth().mechanism.t_world_handle
-    d0 = initial_direction(t0, spec.d0_error_rad, spec.d0_roll_rad) if spec.d0 is None else spec.d0
-    params = controller_params(
-        world.model,
-        spec.v_d_m_s,
-        method(spec.method).direction(spec.v_d_m_s, spec.window_s, d0),
-        project=bool(spec.project),
-        supervisor=SupervisorParams(),
-        fixed_base=spec.fixed_base,
-        q_comfort_arm=world.q_start[N_BASE:],
-    )
-    first = N_BASE if spec.fixed_base else 0  # the controller's q is q[first:]
-    # The controller knows the robot, not the world: kinematics of the robot model alone. The
-    # gravity feed-forward comes from the same model at the measured q; with the whole body
-    # that is the controller's own kinematics, whose evaluation at q then serves the tick too.
-    robot = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS, SELF_COLLISION_PAIRS)
-    kinematics = (
-        MujocoKinematics(robot_model(), GRASP_SITE, MANIPULATOR_JOINTS, SELF_COLLISION_PAIRS)
-        if spec.fixed_base
-        else robot
-    )
-    controller = WholeBodyController(params, kinematics)
-    m = world.measure()
-    controller.reset(m.q[first:], m.wrench_sensor)
+    controller, robot, first = trial_controller(spec, world)
     base_command = np.zeros(N_BASE)
     recorder = _Recorder(world)
     dt = world.control_dt_s

@@ -9,6 +9,7 @@ import pytest
 
 from pliant import cli
 from pliant.experiments.families import FAMILIES
+from pliant.experiments.faults import FAULTS
 from pliant.experiments.methods import METHODS
 from pliant.experiments.suites import SUITES
 from pliant.sim.mechanisms import PRESETS
@@ -25,13 +26,14 @@ def test_view_without_display_exits_1(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "no display" in one_line_error(result)
 
 
-def test_list_names_every_preset_method_suite_family_and_approach() -> None:
+def test_list_names_every_preset_method_suite_fault_family_and_approach() -> None:
     result = runner.invoke(cli.app, ["list"])
     assert result.exit_code == 0
-    for name in [*PRESETS, *METHODS, *SUITES, *FAMILIES, *APPROACHES]:
+    for name in [*PRESETS, *METHODS, *SUITES, *FAULTS, *FAMILIES, *APPROACHES]:
         assert name in result.stdout, name
     result = runner.invoke(cli.app, ["list", "--json"])
     data = json.loads(result.stdout)
     assert list(data["presets"]) == list(PRESETS) and list(data["methods"]) == list(METHODS)
     assert list(data["suites"]) == list(SUITES) and data["families"] == list(FAMILIES)
     assert data["approaches"] == [*APPROACHES, "auto"]
+    assert list(data["faults"]) == list(FAULTS)

@@ -175,6 +175,11 @@ def test_the_method_settings_reach_the_operator(world: World) -> None:
     default = controller_params(world.model, V_D, DIRECTION)
     assert default.operator.translation.project is True
     assert default.supervisor.force_limit_n == SupervisorParams().force_limit_n == 80.0
+    # The library's sensor checks, and the frozen-stream check the noisy simulated sensor
+    # allows (docs/faults.md); the library's 100 Hz low-pass on the wrench.
+    assert default.supervisor.max_repeated_readings == 10
+    assert default.supervisor.force_range_n == SupervisorParams().force_range_n == 400.0
+    assert default.operator.conditioning.cutoff_hz == 100.0
 
 
 @pytest.mark.parametrize("fixed_base", [False, True], ids=["whole_body", "fixed_base"])

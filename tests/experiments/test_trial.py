@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
 from pliant.experiments.methods import METHODS
 from pliant.experiments.suites import draw_trial, suite_def
@@ -24,6 +25,7 @@ from pliant.experiments.trial import (
     SERIES_SHAPES,
     TrialResult,
     TrialSpec,
+    _supervisor_outcome,
     build_world,
     initial_direction,
     run_trial,
@@ -459,6 +461,31 @@ def test_an_approach_a_handle_does_not_offer_raises_placement_error() -> None:
 
 
 D0_SHORT_S = 0.3
+
+
+def test_every_stop_of_the_supervisor_is_an_outcome() -> None:
+    """A status added to the supervisor (invalid_output, issue 14) must end a trial with an
+    outcome, not a KeyError."""
+    for status in Status:
+        if status is not Status.RUNNING:
+            assert _supervisor_outcome(status) in OUTCOMES, status
+
+
+def test_a_reading_the_sensor_cannot_give_ends_the_trial_as_unstable() -> None:
+    spec = TrialSpec(drawer(), time_limit_s=D0_SHORT_S)
+    world = build_world(spec)
+    measure, ticks = world.measure, []
+
+    def spiked():
+        m = measure()
+        ticks.append(None)
+        return m._replace(wrench_sensor=m.wrench_sensor + 1e5) if len(ticks) == 100 else m
+
+    world.measure = spiked
+    result = run_trial(spec, world)
+    assert result.outcome == "unstable"
+    assert "outside the sensor's range" in result.reason
+    assert result.sim_time_s == pytest.approx(0.099, abs=1e-9)  # the tick it came in
 
 
 def test_an_explicit_d0_is_the_controller_s_d0() -> None:
