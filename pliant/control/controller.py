@@ -158,6 +158,8 @@ class WholeBodyController:
         self._n = params.ik.n_joints
         self._n_arm = self._n - self._n_base
         self._max_dt_s = params.supervisor.max_dt_s
+        speed = params.supervisor.joint_speed_range
+        self._joint_speed = math.inf if speed is None else speed
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
         self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))
@@ -281,10 +283,17 @@ class WholeBodyController:
         state: SupervisorState,
     ) -> ControlOutput:
         """Zero joint velocity: hold the reference if the joint signals and dt are usable,
-        else (or if the hold's torque is not finite) only the finite feed-forward."""
+        else (or if the hold's torque is not finite) only the finite feed-forward. A joint
+        velocity beyond the supervisor's ``joint_speed_range`` is not usable: held against, an
+        encoder glitch of 0.2 rad would saturate the arm's torques for a tick and leave 200
+        rad/s in the PD's velocity filter."""
         nb = self._n_base
         zero = np.zeros(self._n)
-        joints_ok = np.isfinite(q).all() and np.isfinite(qdot).all() and np.isfinite(tau_ff).all()
+        joints_ok = (
+            np.isfinite(q).all()
+            and np.isfinite(tau_ff).all()
+            and bool(np.abs(qdot).max(initial=0.0) <= self._joint_speed)  # False for NaN
+        )
         if joints_ok and 0.0 < dt <= self._max_dt_s:
             tau = self.joint_pd.step(dt, zero[nb:], q[nb:], qdot[nb:], tau_ff)
             if math.isfinite(sum(tau.tolist())):

@@ -763,10 +763,18 @@ def test_an_encoder_glitch_is_refused_before_the_joint_pd_acts_on_it():
     inputs = _valid_inputs()
     inputs["q"][N_BASE + 3] += 0.2
     inputs["qdot"][N_BASE + 3] = 0.2 / DT
+    inputs["tau_ff"][:] = 2.0
+    filtered = ctrl.joint_pd.qdot_filtered.copy()
     out = ctrl.step(DT, **inputs)
     assert_safe_stop(out, Status.INVALID_INPUT)
     assert "joint velocity reading 200 on joint 6" in out.supervisor.reason
     np.testing.assert_array_equal(ctrl.joint_pd.q_d, q_d)
+    # Not held against the glitch: the feed-forward alone, the PD's filter untouched.
+    np.testing.assert_array_equal(out.tau_arm, inputs["tau_ff"])
+    np.testing.assert_array_equal(ctrl.joint_pd.qdot_filtered, filtered)
+    out = still_step(ctrl)  # the next, valid reading: held by the PD again
+    assert_safe_stop(out, Status.INVALID_INPUT)
+    assert np.abs(out.tau_arm).max() < 1.0
 
 
 def test_a_spike_during_a_force_limit_stop_is_not_yielded_to():
