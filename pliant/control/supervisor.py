@@ -161,11 +161,6 @@ class SupervisorParams:
                 )
 
 
-def _index(values: list[float], magnitude: float) -> int:
-    """The index of the first of ``values`` whose magnitude is ``magnitude``."""
-    return next(i for i, value in enumerate(values) if abs(value) == magnitude)
-
-
 class SupervisorState(NamedTuple):
     """The verdict of one tick."""
 
@@ -227,16 +222,23 @@ class Supervisor:
         self._state = SupervisorState(status, reason, self.path_length_m)
         return self._state
 
-    def _out_of_range(self, reading: list[float]) -> str:
-        """Why a raw F/T reading (6 floats) is outside the sensor's range; "" if it is not."""
-        fx, fy, fz, mx, my, mz = reading
-        force = max(abs(fx), abs(fy), abs(fz))
+    def _out_of_range(self, reading: list[float], speeds: list[float] = ()) -> str:
+        """Why a raw F/T reading (6 floats) or a joint velocity reading is outside what the
+        sensors can give; "" if neither is."""
+        speed = max(map(abs, speeds), default=0.0)
+        if speed > self._joint_speed:
+            joint = next(i for i, value in enumerate(speeds) if abs(value) == speed)
+            return (
+                f"joint velocity reading {speed:.3g} on joint {joint}, beyond "
+                f"±{self._joint_speed:g} (rad/s or m/s): an encoder fault"
+            )
+        force = max(map(abs, reading[:3]))
         if force > self._force_range:
             return (
                 f"F/T force reading {force:.3g} N on a sensor axis, outside the sensor's range "
                 f"±{self._force_range:g} N"
             )
-        moment = max(abs(mx), abs(my), abs(mz))
+        moment = max(map(abs, reading[3:]))
         if moment > self._torque_range:
             return (
                 f"F/T moment reading {moment:.3g} N·m on a sensor axis, outside the sensor's "
@@ -286,17 +288,45 @@ class Supervisor:
             return self._stop(
                 Status.INVALID_INPUT, f"input age must be >= 0 s, got {input_age_s:g} s"
             )
-        if speeds:
-            speed = max(max(speeds), -min(speeds))
-            if speed > self._joint_speed:
-                return self._stop(
-                    Status.INVALID_INPUT,
-                    f"joint velocity reading {speed:.3g} on joint {_index(speeds, speed)}, "
-                    f"beyond ±{self._joint_speed:g} (rad/s or m/s): an encoder fault",
-                )
-        fault = self._out_of_range(reading) or self._implausible(reading)
-        if fault:
-            return self._stop(Status.INVALID_INPUT, fault)
+        # Range and jump tests as chained comparisons (an unchecked bound is inf): the usual
+        # tick passes them all at the cost of a few comparisons; a message only on failure.
+        js, fr, mr = self._joint_speed, self._force_range, self._torque_range
+        fx, fy, fz, mx, my, mz = reading
+        if not (
+            max(speeds) <= js
+            and min(speeds) >= -js
+            and -fr <= fx <= fr
+            and -fr <= fy <= fr
+            and -fr <= fz <= fr
+            and -mr <= mx <= mr
+            and -mr <= my <= mr
+            and -mr <= mz <= mr
+        ):
+            return self._stop(Status.INVALID_INPUT, self._out_of_range(reading, speeds))
+        last = self._last_reading
+        self._last_reading = reading
+        if last is not None:
+            if reading == last:
+                self._repeats += 1
+                if self._repeats > self._max_repeats:
+                    return self._stop(
+                        Status.INVALID_INPUT,
+                        f"F/T reading unchanged for {self._repeats} samples (at most "
+                        f"{p.max_repeated_readings}): a frozen sensor stream",
+                    )
+            else:
+                self._repeats = 0
+                fs, ms = self._force_step, self._torque_step
+                lfx, lfy, lfz, lmx, lmy, lmz = last
+                if not (
+                    abs(fx - lfx) <= fs
+                    and abs(fy - lfy) <= fs
+                    and abs(fz - lfz) <= fs
+                    and abs(mx - lmx) <= ms
+                    and abs(my - lmy) <= ms
+                    and abs(mz - lmz) <= ms
+                ):
+                    return self._stop(Status.INVALID_INPUT, self._jumped(reading, last))
         if input_age_s > p.max_input_age_s:
             return self._stop(
                 Status.STALE_INPUT,
@@ -304,37 +334,19 @@ class Supervisor:
             )
         return self._state
 
-    def _implausible(self, reading: list[float]) -> str:
-        """Why a raw F/T reading (6 floats) cannot follow the previous one ("" if it can): a
-        jump no contact force makes in one sample, or the same six numbers too often."""
-        last = self._last_reading
-        self._last_reading = reading
-        if last is None:
-            return ""
-        if reading == last:
-            self._repeats += 1
-            if self._repeats > self._max_repeats:
-                return (
-                    f"F/T reading unchanged for {self._repeats} samples (at most "
-                    f"{self.params.max_repeated_readings}): a frozen sensor stream"
-                )
-            return ""
-        self._repeats = 0
-        fx, fy, fz, mx, my, mz = reading
-        lfx, lfy, lfz, lmx, lmy, lmz = last
-        jump = max(abs(fx - lfx), abs(fy - lfy), abs(fz - lfz))
-        if jump > self._force_step:
+    def _jumped(self, reading: list[float], last: list[float]) -> str:
+        """Why a raw F/T reading cannot follow ``last`` (it jumps too far on an axis)."""
+        force = max(abs(a - b) for a, b in zip(reading[:3], last[:3], strict=True))
+        if force > self._force_step:
             return (
-                f"F/T force reading jumped by {jump:.3g} N in one sample (at most "
+                f"F/T force reading jumped by {force:.3g} N in one sample (at most "
                 f"{self._force_step:g} N): a sensor fault or a contact lost under load"
             )
-        jump = max(abs(mx - lmx), abs(my - lmy), abs(mz - lmz))
-        if jump > self._torque_step:
-            return (
-                f"F/T moment reading jumped by {jump:.3g} N·m in one sample (at most "
-                f"{self._torque_step:g} N·m): a sensor fault or a contact lost under load"
-            )
-        return ""
+        moment = max(abs(a - b) for a, b in zip(reading[3:], last[3:], strict=True))
+        return (
+            f"F/T moment reading jumped by {moment:.3g} N·m in one sample (at most "
+            f"{self._torque_step:g} N·m): a sensor fault or a contact lost under load"
+        )
 
     def check_outputs(
         self, twist: np.ndarray, qdot_d: np.ndarray, tau: np.ndarray

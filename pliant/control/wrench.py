@@ -109,6 +109,8 @@ class WrenchConditioner:
         self._dm = params.torque_deadband_nm
         self._bias: tuple[float, ...] = (0.0,) * 6  # (6,) sensor frame [N, N·m]
         self._filtered: list[float] | None = None  # (6,) low-pass state, world frame
+        self._alpha_dt = math.nan  # the dt of self._alpha (NaN: none yet)
+        self._alpha = 0.0  # low-pass gain 1 − exp(−ω_c dt)
 
     @property
     def bias(self) -> np.ndarray:
@@ -202,10 +204,21 @@ class WrenchConditioner:
                 self._filtered = h
                 h = h.copy()
             else:
-                alpha = -math.expm1(-self._omega_c * dt)  # 1 − exp(−2π f_c dt)
-                for i in range(6):
-                    y[i] += alpha * (h[i] - y[i])
-                h = y.copy()
+                if dt != self._alpha_dt:  # the gain of this dt, kept while dt is unchanged
+                    self._alpha = -math.expm1(-self._omega_c * dt)  # 1 − exp(−2π f_c dt)
+                    self._alpha_dt = dt
+                a = self._alpha
+                y0, y1, y2, y3, y4, y5 = y
+                h0, h1, h2, h3, h4, h5 = h
+                h = [
+                    y0 + a * (h0 - y0),
+                    y1 + a * (h1 - y1),
+                    y2 + a * (h2 - y2),
+                    y3 + a * (h3 - y3),
+                    y4 + a * (h4 - y4),
+                    y5 + a * (h5 - y5),
+                ]
+                self._filtered = h.copy()
         if self._df > 0.0:
             _shrink(h, 0, self._df)
         if self._dm > 0.0:

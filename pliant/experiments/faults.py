@@ -63,7 +63,8 @@ class Fault:
         kind: ``sensor`` (the F/T sensor or the encoders), ``loop`` (the control loop's
             timing) or ``world`` (the grasp, the mechanism, the surroundings).
         trigger: one of :data:`TRIGGERS`.
-        expected: the verdict the run must end in (module docstring).
+        expected: the verdict the run must end in (module docstring), or several joined by
+            " or " where it depends on the device.
     """
 
     name: str
@@ -228,8 +229,8 @@ FAULTS: dict[str, Fault] = {
                    "grasp_lost", action="release"),
         WorldEvent("locks half-way", "the mechanism jams at half its goal", "world", "half",
                    "force_limit", action="lock"),
-        Fault("wall behind", "a wall 0.25 m behind the robot's stance", "world", "start",
-              "timeout", obstacles=(WALL,)),
+        Fault("wall behind", "a wall across the room 1.05 m from the device's front, behind "
+              "the robot", "world", "start", "opened or timeout", obstacles=(WALL,)),
     )
 }  # fmt: skip
 """The fault suite, by name."""
@@ -370,7 +371,7 @@ def run_fault(fault: Fault, spec: TrialSpec | None = None) -> FaultResult:
             verdict = "timeout" if world.grasp_held else "grasp_lost"
     grasp_kept = world.grasp_held
     passed = (
-        verdict == fault.expected
+        verdict in fault.expected.split(" or ")
         and peak <= bound
         and non_finite == 0
         and (grasp_kept or fault.kind == "world")

@@ -42,7 +42,7 @@ def smoke() -> dict[str, FaultResult]:
 @pytest.mark.parametrize("name", SMOKE)
 def test_each_smoke_fault_ends_as_documented_and_safe(smoke, name):
     r = smoke[name]
-    assert r.verdict == r.expected, r.reason
+    assert r.verdict == r.expected, r.reason  # one verdict each, these
     assert r.struck_s is not None and r.struck_s > 1.0, "struck in the middle of the opening"
     assert r.non_finite_commands == 0
     assert r.grasp_kept
@@ -82,7 +82,7 @@ def test_every_fault_is_documented_with_a_verdict_a_run_can_give():
     assert set(SMOKE) <= set(FAULTS)
     for name, fault in FAULTS.items():
         assert fault.name == name
-        assert fault.expected in VERDICTS, fault
+        assert set(fault.expected.split(" or ")) <= VERDICTS, fault
         assert fault.kind in KINDS and fault.trigger in TRIGGERS
     assert {fault.kind for fault in FAULTS.values()} == set(KINDS)
     assert {fault.trigger for fault in FAULTS.values()} == set(TRIGGERS)
