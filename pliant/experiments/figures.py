@@ -26,8 +26,9 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from pliant import files
+from pliant.experiments.recording import CONVERGED_DEG
 from pliant.experiments.runner import worker_pool
-from pliant.experiments.trial import CONVERGED_DEG, TrialResult, TrialSpec, run_trial
+from pliant.experiments.trial import TrialResult, TrialSpec, run_trial
 from pliant.sim.mechanisms import cupboard_door, drawer
 
 V_D_M_S = 0.03  # attractor speed v_d of every figure [m/s]

@@ -29,6 +29,7 @@ from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
 from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
+from pliant.experiments.recording import Recorder, trial_metrics
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
 from pliant.sim.mechanisms import goal as mechanism_goal
@@ -56,10 +57,6 @@ OUTCOMES = (
 )
 """Every outcome a trial can have; only ``opened`` is a success."""
 
-SAMPLE_EVERY = 10  # ticks between stored samples of the time series (100 Hz at 1 kHz)
-MOTION_START_M = 0.002  # handle travel that marks break-away, the start of the motion [m]
-CONVERGED_DEG = 5.0  # direction error counted as converged below this [deg]
-CONVERGED_HOLD_S = 1.0  # ... if it stays there for this long [s]
 JOINT_LIMIT_TOLERANCE_RAD = 0.01  # a measured arm joint beyond its range by more is a failure
 UNSTABLE_SPEED = 20.0  # any joint faster than this [m/s, rad/s] means the simulation blew up
 
@@ -310,7 +307,7 @@ def run_trial(
         world = build_world(spec)
     controller, robot, first = trial_controller(spec, world)
     base_command = np.zeros(N_BASE)
-    recorder = _Recorder(world)
+    recorder = Recorder(world)
     dt = world.control_dt_s
     lower = (world.robot.q_lower[N_BASE:] - JOINT_LIMIT_TOLERANCE_RAD).tolist()
     upper = (world.robot.q_upper[N_BASE:] + JOINT_LIMIT_TOLERANCE_RAD).tolist()
@@ -369,7 +366,7 @@ def run_trial(
         time_to_open_s=time_to_open,
         sim_time_s=world.time_s,
         wall_time_s=time.perf_counter() - started,
-        metrics=_metrics(series, recorder, world),
+        metrics=trial_metrics(series, recorder, world),
         series=series,
     )
 
@@ -390,129 +387,3 @@ def _outside(values: list[float], lower: list[float], upper: list[float]) -> boo
         if value < low or value > high:
             return True
     return False
-
-
-class Sample(NamedTuple):
-    """One stored sample of a trial's time series: ground truth, world frame."""
-
-    t_s: float  # simulated time [s]
-    opening: float  # the mechanism's opening q [m or rad]
-    arc_length_m: float  # handle travel along its path [m]
-    f_par_n: float  # grasp force along the true path tangent [N]
-    f_perp_n: float  # ... and its norm across it [N]
-    f_norm_n: float  # the grasp force's norm [N]
-    direction_error_deg: float  # angle between the estimate d and the tangent (NaN: no d) [deg]
-    direction: tuple[float, float, float]  # the controller's d (NaN: invalid input)
-    tangent: tuple[float, float, float]  # the true unit tangent of the handle path
-    base: tuple[float, float, float]  # the base pose (x [m], y [m], yaw [rad])
-
-
-SERIES_SHAPES: dict[str, tuple[int, ...]] = {
-    name: (3,) if name in ("direction", "tangent", "base") else () for name in Sample._fields
-}
-"""The arrays of :attr:`TrialResult.series`: one per :class:`Sample` field, shape (n, *this)."""
-
-
-class _Recorder:
-    """Ground-truth signals every tick (cheap ones) and every SAMPLE_EVERY ticks (the rest)."""
-
-    def __init__(self, world: World) -> None:
-        self.world = world
-        self._qadr = int(world.model.joint(world.names.joint).qposadr[0])
-        self._qpos = world.data.qpos  # a live view (MjData buffers never move)
-        self.opening = 0.0
-        self.peak_force_n = 0.0
-        self.min_margin_rad = math.inf
-        self._samples: list[Sample] = []
-        self._lower = world.robot.q_lower[N_BASE:]
-        self._upper = world.robot.q_upper[N_BASE:]
-
-    def tick(self, tick: int, out: Any) -> None:
-        world = self.world
-        self.opening = self._qpos.item(self._qadr)
-        f = world.grasp_wrench[:3]
-        force = math.sqrt(f.dot(f))
-        if force > self.peak_force_n:
-            self.peak_force_n = force
-        if tick % SAMPLE_EVERY:
-            return
-        truth = world.truth()
-        q_arm = truth.q[N_BASE:]
-        margin = float(min((q_arm - self._lower).min(), (self._upper - q_arm).min()))
-        self.min_margin_rad = min(self.min_margin_rad, margin)
-        tangent = truth.mechanism.t_world_handle
-        f_true = truth.wrench_world[:3]
-        f_par = float(f_true @ tangent)
-        across = f_true - f_par * tangent
-        # |x| as sqrt(x·x): what np.linalg.norm computes for a vector, without its overhead
-        f_perp = math.sqrt(across.dot(across))
-        if out.operator is not None:
-            direction = out.operator.direction
-            d = tuple(direction.tolist())
-            err = math.degrees(math.acos(max(-1.0, min(1.0, float(direction @ tangent)))))
-        else:
-            d, err = (math.nan,) * 3, math.nan
-        self._samples.append(
-            Sample(
-                t_s=world.time_s,
-                opening=truth.mechanism.q,
-                arc_length_m=truth.mechanism.arc_length_m,
-                f_par_n=f_par,
-                f_perp_n=f_perp,
-                f_norm_n=math.sqrt(f_true.dot(f_true)),
-                direction_error_deg=err,
-                direction=d,
-                tangent=tuple(tangent.tolist()),
-                base=tuple(truth.q[:N_BASE].tolist()),
-            )
-        )
-
-    def series(self) -> dict[str, np.ndarray]:
-        """The samples as one array per field (:data:`SERIES_SHAPES`)."""
-        columns = zip(*self._samples, strict=True) if self._samples else [()] * len(Sample._fields)
-        return {
-            name: np.array(column, dtype=float).reshape(-1, *SERIES_SHAPES[name])
-            for name, column in zip(Sample._fields, columns, strict=True)
-        }
-
-
-def _first_lasting(ok: np.ndarray, hold: int) -> int | None:
-    """First index from which ``ok`` stays true for ``hold`` samples (or to the end)."""
-    run = 0  # length of the run of True starting at i, built backwards
-    first = None
-    for i in range(len(ok) - 1, -1, -1):
-        run = run + 1 if ok[i] else 0
-        if ok[i] and run >= min(hold, len(ok) - i):
-            first = i
-    return first
-
-
-def _metrics(series: dict[str, np.ndarray], recorder: _Recorder, world: World) -> dict[str, Any]:
-    t = series["t_s"]
-    f_perp, f_par = series["f_perp_n"], series["f_par_n"]
-    arc = series["arc_length_m"]
-    moving = np.flatnonzero(arc > MOTION_START_M)  # the mechanism has broken away
-    start = int(moving[0]) if moving.size else len(t)
-    motion = slice(start, None)
-    tail = slice(start + int(0.75 * (len(t) - start)), None)
-    persistent = float(np.mean(f_perp[tail])) if len(t) - start >= 4 else None
-    err = series["direction_error_deg"]
-    hold = round(CONVERGED_HOLD_S / (SAMPLE_EVERY * world.control_dt_s))
-    convergence = None
-    if moving.size:
-        first = _first_lasting(err[start:] < CONVERGED_DEG, hold)
-        convergence = None if first is None else float(t[start + first] - t[start])
-    base = series["base"][:, :2]
-    return {
-        "peak_f_perp_n": float(f_perp.max(initial=0.0)),
-        "rms_f_perp_n": float(np.sqrt(np.mean(f_perp[motion] ** 2))) if moving.size else None,
-        "peak_f_par_n": float(np.abs(f_par).max(initial=0.0)),
-        "rms_f_par_n": float(np.sqrt(np.mean(f_par[motion] ** 2))) if moving.size else None,
-        "persistent_f_perp_n": persistent,
-        "peak_force_n": recorder.peak_force_n,
-        "direction_convergence_s": convergence,
-        "final_direction_error_deg": float(err[-1]) if len(err) else None,
-        "motion_start_s": float(t[start]) if moving.size else None,
-        "base_travel_m": float(np.linalg.norm(np.diff(base, axis=0), axis=1).sum()),
-        "min_joint_margin_rad": recorder.min_margin_rad,
-    }

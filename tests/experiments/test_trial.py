@@ -18,11 +18,10 @@ import pytest
 from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
 from pliant.experiments.methods import METHODS
+from pliant.experiments.recording import SAMPLE_EVERY, SERIES_SHAPES
 from pliant.experiments.suites import draw_trial, suite_def
 from pliant.experiments.trial import (
     OUTCOMES,
-    SAMPLE_EVERY,
-    SERIES_SHAPES,
     TrialResult,
     TrialSpec,
     _supervisor_outcome,
