@@ -12,10 +12,10 @@ its centre of mass ``r_com = R tool_com_sensor_m`` and the grasp point ``r = R p
     m₀ = R (m_s − b_m) − r_com × w              moment about the sensor origin
     m  = m₀ − r × f                             moment about the grasp point
 
-then a first-order low-pass per component (``α = 1 − exp(−2π f_c dt)``, 30 Hz unless set
-otherwise or off) and a
-norm deadband on ``f`` and on ``m`` that shrinks the vector, ``h ← h max(0, |h| − δ) / |h|``, so the
-output keeps its direction and is continuous in the input.
+then a first-order low-pass per component (``α = 1 − exp(−2π f_c dt)``, 100 Hz by default,
+or none) and a norm deadband on ``f`` and on ``m`` that shrinks the vector,
+``h ← h max(0, |h| − δ) / |h|``, so the output keeps its direction and is continuous in the
+input.
 
 The arithmetic is done in sensor coordinates and rotated once at the end (``R (a × b) =
 Ra × Rb``), with scalar math: :meth:`WrenchConditioner.step` runs at 1 kHz.
@@ -44,10 +44,10 @@ class WrenchConditioningParams:
             shape (3,) [m].
         gravity_world_m_s2: gravity acceleration, world coordinates, shape (3,) [m/s²].
         cutoff_hz: cutoff f_c of the first-order low-pass [Hz], > 0, or None for no filter.
-            Default 30 Hz: six times the admittance's own corner (D/M = 30 rad/s, 4.8 Hz
-            with the gains of ``docs/controller.md``), so it adds a lag of 5 ms; a sample that
-            passes the supervisor's checks reaches the admittance and the limits at
-            α = 1 − exp(−2π f_c dt) = 17 % of its size at 1 kHz (``docs/controller.md`` §1).
+            Default 100 Hz: a sample that passes the supervisor's checks reaches the
+            admittance and the limits at α = 1 − exp(−2π f_c dt) = 47 % of its size at 1 kHz;
+            a lower cutoff's lag costs the admittance its margin on a stiff contact (30 Hz
+            diverges on 5·10⁴ N/m with M = 5 kg). Why: ``docs/controller.md`` §1.
         force_deadband_n: deadband δ_f on the force norm [N], >= 0 (0 disables).
         torque_deadband_nm: deadband δ_m on the moment norm [N·m], >= 0 (0 disables).
     """
