@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -222,7 +223,7 @@ class Supervisor:
         self._state = SupervisorState(status, reason, self.path_length_m)
         return self._state
 
-    def _out_of_range(self, reading: list[float], speeds: list[float] = ()) -> str:
+    def _out_of_range(self, reading: list[float], speeds: Sequence[float] = ()) -> str:
         """Why a raw F/T reading (6 floats) or a joint velocity reading is outside what the
         sensors can give; "" if neither is."""
         speed = max(map(abs, speeds), default=0.0)

@@ -47,6 +47,7 @@ START_S = 0.5
 """When a ``start`` fault strikes [s]."""
 TRIGGERS = ("start", "loaded", "moving", "half")
 KINDS = ("sensor", "loop", "world")  # the grasp must be kept through a sensor or loop fault
+WORLD_ACTIONS = ("lock", "release", "weaken")  # what a WorldEvent does
 RUNAWAY_SPEED = 20.0  # any joint faster than this [m/s, rad/s]: the simulation blew up
 
 
@@ -177,6 +178,13 @@ class WorldEvent(Fault):
 
     action: str = "lock"
     release_force_n: float = 12.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.action not in WORLD_ACTIONS:
+            raise ParameterError(
+                f"action must be one of {', '.join(WORLD_ACTIONS)}, got {self.action!r}"
+            )
 
     def begin(self, world):
         if self.action == "lock":

@@ -14,6 +14,7 @@ from pliant.experiments.faults import (
     TRIGGERS,
     Fault,
     FaultResult,
+    WorldEvent,
     fault_spec,
     fault_table,
     run_fault,
@@ -88,13 +89,15 @@ def test_every_fault_is_documented_with_a_verdict_a_run_can_give():
     assert {fault.trigger for fault in FAULTS.values()} == set(TRIGGERS)
 
 
-def test_a_fault_refuses_an_unknown_kind_or_trigger():
+def test_a_fault_refuses_an_unknown_kind_trigger_or_action():
     with pytest.raises(ParameterError, match=r"^kind must be one of sensor, loop, world"):
         Fault("x", "x", "software", "start", "opened")
     with pytest.raises(ParameterError, match=r"^trigger must be one of start, loaded"):
         Fault("x", "x", "world", "later", "opened")
     with pytest.raises(ParameterError, match=r"^preset must be one of drawer"):
         fault_spec("oven")
+    with pytest.raises(ParameterError, match=r"^action must be one of lock, release, weaken"):
+        WorldEvent("x", "x", "world", "start", "opened", action="explode")
 
 
 def test_the_table_has_a_row_per_fault_with_its_numbers():
