@@ -127,6 +127,17 @@ def _vector(name: str, value: object, size: int, unit: str) -> np.ndarray:
     return array
 
 
+def _scalar(name: str, value: object, unit: str) -> float:
+    """``value`` as a float, or ParameterError naming ``name`` (a bool, None, a string, an
+    array). The slow path of :meth:`WholeBodyController.step`, for a value not already a float
+    (an int, a numpy scalar)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(
+            f"{name} must be a number [{unit}], got {type(value).__name__} {value!r}"
+        )
+    return float(value)
+
+
 class WholeBodyController:
     """The paper's controller on a mobile manipulator; kinematics injected, never owned.
 
@@ -220,7 +231,12 @@ class WholeBodyController:
         nb = self._n_base
         pd = self.joint_pd
         n = self._n
-        # Shapes first, before any state changes; a float64 array of the shape costs 3 tests.
+        # Types and shapes first, before any state changes; a float64 array of the shape costs
+        # 3 tests, a float 1.
+        if type(dt) is not float:
+            dt = _scalar("dt", dt, "s")
+        if type(input_age_s) is not float:
+            input_age_s = _scalar("input_age_s", input_age_s, "s")
         if type(q) is not np.ndarray or q.shape != (n,) or q.dtype != _FLOAT64:
             q = _vector("q", q, n, "m, rad")
         if type(qdot) is not np.ndarray or qdot.shape != (n,) or qdot.dtype != _FLOAT64:

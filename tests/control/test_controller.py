@@ -897,6 +897,26 @@ def test_a_wrong_shape_names_the_argument_and_advances_nothing(name, value, mess
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
 
 
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("dt", None), ("dt", "0.001"), ("dt", True), ("input_age_s", None), ("input_age_s", [0.0])],
+)
+def test_a_dt_or_input_age_that_is_not_a_number_names_itself_and_advances_nothing(name, value):
+    """A None, a string, a bool or a list for dt or input_age_s gave a raw TypeError from the
+    comparisons inside the supervisor; now a ParameterError naming it, before any state
+    changes. An int or a numpy scalar is a number."""
+    ctrl = started()
+    still_step(ctrl)
+    before = snapshot(ctrl)
+    inputs = _valid_inputs()
+    args = {"dt": DT, "input_age_s": 0.0} | {name: value}
+    with pytest.raises(ParameterError, match=f"^{name} must be a number"):
+        ctrl.step(args.pop("dt"), **(inputs | args))
+    assert_same_state(before, snapshot(ctrl))
+    out = ctrl.step(np.float64(DT), **(inputs | {"input_age_s": 0}))
+    assert out.supervisor.status is Status.RUNNING
+
+
 def test_lists_and_tuples_are_taken_as_vectors():
     arrays_, lists = started(), started()
     for k in range(5):
