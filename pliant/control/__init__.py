@@ -27,6 +27,7 @@ from pliant.control.estimator import (
     DirectionEstimate,
     DirectionEstimator,
     DirectionEstimatorParams,
+    DirectionSource,
     MovingAverage,
     MovingAverageParams,
 )
@@ -46,7 +47,12 @@ from pliant.control.limits import (
     CollisionAvoidanceParams,
     Constraint,
 )
-from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
+from pliant.control.operator import (
+    DirectionSourceParams,
+    MechanismOperator,
+    OperatorOutput,
+    OperatorParams,
+)
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.strategies import (
     FixedDirectionParams,
@@ -69,6 +75,8 @@ __all__ = [
     "DirectionEstimate",
     "DirectionEstimator",
     "DirectionEstimatorParams",
+    "DirectionSource",
+    "DirectionSourceParams",
     "Distances",
     "FixedDirectionParams",
     "ForceAdaptiveDirectionParams",

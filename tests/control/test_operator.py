@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+import pliant.control
 from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.operator import MechanismOperator, OperatorParams
@@ -122,3 +123,38 @@ def test_rejects_bad_parameters():
         OperatorParams(v_d_m_s=0.0, estimator=DirectionEstimatorParams(0.5, D0))
     with pytest.raises(ValueError, match="estimator"):
         OperatorParams(v_d_m_s=0.02, estimator=None)
+
+
+class _TowardsAxis:
+    """A user's own direction source, written against the public protocols only: the known
+    drawer axis, trusted from the first tick."""
+
+    def __init__(self, axis: np.ndarray) -> None:
+        self._axis = axis
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, dt, v_world_hand, p_world_hand=None, f_world=None):
+        return pliant.control.DirectionEstimate(self._axis, np.zeros(3), True)
+
+
+class _TowardsAxisParams:
+    def __init__(self, axis: np.ndarray) -> None:
+        self.axis = axis
+
+    def build(self) -> pliant.control.DirectionSource:
+        return _TowardsAxis(self.axis)
+
+
+def test_a_direction_source_of_ones_own_drives_the_operator_through_the_public_protocols():
+    """Issue 12, item 9: DirectionSource and DirectionSourceParams are public names, and an
+    object that follows them is all the operator needs for its direction."""
+    assert {"DirectionSource", "DirectionSourceParams"} <= set(pliant.control.__all__)
+    params: pliant.control.DirectionSourceParams = _TowardsAxisParams(AXIS)
+    op = pliant.control.MechanismOperator(
+        pliant.control.OperatorParams(v_d_m_s=0.03, estimator=params)
+    )
+    out = op.step(1e-3, np.zeros(6), np.eye(3), np.zeros(3))
+    np.testing.assert_allclose(out.twist[:3], 0.03 * AXIS)
+    assert out.direction_trusted
