@@ -182,12 +182,31 @@ def check_source_fields(params: object) -> None:
     set_(params, "nominal_dt_s", checks.positive("nominal_dt_s", params.nominal_dt_s))
 
 
+GATED_MIN_SPEED_FRACTION = 0.4
+"""The ``gated`` estimator (:meth:`DirectionEstimatorParams.gated`) trusts a filtered speed
+above this fraction of v_d: slower motion is stall, jitter or encoder noise, not the
+mechanism's path."""
+
+GATED_MIN_DISPLACEMENT_M = 0.01
+"""Net hand displacement before the ``gated`` estimator trusts the measurement [m]: above the
+~5 mm a compliant hand gives against a stuck 20 N latch, plus encoder noise."""
+
+GATED_MAX_TURN_RATE_RAD_S = 1.0
+"""The fastest the ``gated`` estimate turns once trusted [rad/s]: five times the fastest turn
+of a handle's path in the suites (v_d = 0.05 m/s on a 0.25 m radius: 0.2 rad/s), yet slow
+enough that the hand's sideways give when eq. (3) drops the stiffness across a new estimate
+(tenths of a second) cannot swing it (docs/controller.md §2)."""
+
+
 @dataclass(frozen=True, eq=False)
 class DirectionEstimatorParams:
     """Parameters of the motion-direction estimate (Sec. II-C, III-B).
 
-    The defaults are the robust variant; :meth:`paper` gives the plain estimator of the paper.
-    They are chosen for commanded speeds ``v_d`` in [0.01, 0.05] m/s (Sec. III-C).
+    Three presets: :meth:`gated` (the ``gated`` method of the benchmarks and the documented
+    default: speed gate 0.4·v_d, 10 mm displacement gate, 1 rad/s turn limit), :meth:`paper`
+    (the plain estimator of the paper) and :meth:`robust` (the field defaults below, which do
+    not depend on v_d). They are chosen for commanded speeds ``v_d`` in [0.01, 0.05] m/s
+    (Sec. III-C).
 
     Attributes:
         window_s: the SMA window T_MA [s], > 0 (the paper uses 0.3 to 1.0 s; longer is smoother
@@ -257,8 +276,30 @@ class DirectionEstimatorParams:
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
 
     @classmethod
+    def gated(
+        cls, window_s: float, d0: ArrayLike, v_d_m_s: float, nominal_dt_s: float = 1e-3
+    ) -> DirectionEstimatorParams:
+        """The ``gated`` estimator for an attractor speed ``v_d_m_s`` [m/s], > 0: speed gate
+        :data:`GATED_MIN_SPEED_FRACTION` · v_d, displacement gate
+        :data:`GATED_MIN_DISPLACEMENT_M`, turn rate :data:`GATED_MAX_TURN_RATE_RAD_S`, reversal
+        and retreat gates on (docs/controller.md §2)."""
+        v_d = checks.positive("v_d_m_s", v_d_m_s)
+        return cls(
+            window_s,
+            d0,
+            min_speed_m_s=GATED_MIN_SPEED_FRACTION * v_d,
+            min_displacement_m=GATED_MIN_DISPLACEMENT_M,
+            max_turn_rate_rad_s=GATED_MAX_TURN_RATE_RAD_S,
+            nominal_dt_s=nominal_dt_s,
+        )
+
+    @classmethod
     def paper(
-        cls, window_s: float, d0: ArrayLike, deadzone_m_s: float = 0.002
+        cls,
+        window_s: float,
+        d0: ArrayLike,
+        deadzone_m_s: float = 0.002,
+        nominal_dt_s: float = 1e-3,
     ) -> DirectionEstimatorParams:
         """The estimator of the paper: SMA, deadzone and normalisation only (Sec. II-C, III-B).
 
@@ -273,11 +314,13 @@ class DirectionEstimatorParams:
             min_displacement_m=0.0,
             reject_reversal=False,
             reject_retreat=False,
+            nominal_dt_s=nominal_dt_s,
         )
 
     @classmethod
     def robust(cls, window_s: float, d0: ArrayLike) -> DirectionEstimatorParams:
-        """The gated estimator with the default deadzone, speed, displacement and turn limits."""
+        """The field defaults: gates at 2 mm/s and 5 mm whatever v_d, no turn-rate limit
+        (not the ``gated`` method's values: :meth:`gated`)."""
         return cls(window_s, d0)
 
     def build(self) -> DirectionEstimator:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control.estimator import DirectionEstimatorParams
+from pliant.control.estimator import GATED_MIN_SPEED_FRACTION, DirectionEstimatorParams
 from pliant.control.operator import DirectionSourceParams
 from pliant.control.strategies import (
     FixedDirectionParams,
@@ -20,20 +20,6 @@ from pliant.control.strategies import (
     PathFitDirectionParams,
 )
 from pliant.errors import ParameterError
-
-ESTIMATOR_MIN_SPEED_FRACTION = 0.4
-"""The gated estimator trusts a filtered speed above this fraction of v_d: slower motion is
-stall, jitter or encoder noise, not the mechanism's path."""
-
-ESTIMATOR_MIN_DISPLACEMENT_M = 0.01
-"""Net hand displacement before the gated estimator trusts the measurement [m]: above the
-~5 mm a compliant hand gives against a stuck 20 N latch, plus encoder noise."""
-
-ESTIMATOR_MAX_TURN_RATE_RAD_S = 1.0
-"""The fastest the gated estimate turns once trusted [rad/s]: five times the fastest turn of a
-handle's path in the suites (v_d = 0.05 m/s on a 0.25 m radius: 0.2 rad/s), yet slow enough
-that the hand's sideways give when eq. (3) drops the stiffness across a new estimate (tenths of
-a second) cannot swing it (docs/controller.md §2)."""
 
 
 @dataclass(frozen=True)
@@ -54,13 +40,7 @@ class Method:
 
 
 def _gated(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
-    return DirectionEstimatorParams(
-        window,
-        d0,
-        min_speed_m_s=ESTIMATOR_MIN_SPEED_FRACTION * v_d,
-        min_displacement_m=ESTIMATOR_MIN_DISPLACEMENT_M,
-        max_turn_rate_rad_s=ESTIMATOR_MAX_TURN_RATE_RAD_S,
-    )
+    return DirectionEstimatorParams.gated(window, d0, v_d)
 
 
 def _plain_sma(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
@@ -76,9 +56,7 @@ def _path_fit(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParam
 
 
 def _force_adaptive(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
-    return ForceAdaptiveDirectionParams(
-        window, d0, min_speed_m_s=ESTIMATOR_MIN_SPEED_FRACTION * v_d
-    )
+    return ForceAdaptiveDirectionParams(window, d0, min_speed_m_s=GATED_MIN_SPEED_FRACTION * v_d)
 
 
 METHODS: dict[str, Method] = {

@@ -464,3 +464,20 @@ def test_bad_dt_raises(dt: float) -> None:
     est = DirectionEstimator(DirectionEstimatorParams(0.5, (1.0, 0.0, 0.0)))
     with pytest.raises(ParameterError, match="dt"):
         est.step(dt, np.zeros(3))
+
+
+@pytest.mark.parametrize("v_d", [0.01, 0.05])
+def test_the_gated_preset_takes_v_d_and_the_paper_preset_the_control_period(v_d):
+    """Issue 12, items 3 and 7: the gated values (0.4·v_d, 10 mm, 1 rad/s) live in
+    pliant.control, and both presets take the control period."""
+    gated = DirectionEstimatorParams.gated(0.5, (1.0, 0.0, 0.0), v_d, nominal_dt_s=2e-3)
+    assert gated.min_speed_m_s == pytest.approx(0.4 * v_d)
+    assert gated.min_displacement_m == 0.01
+    assert gated.max_turn_rate_rad_s == 1.0
+    assert gated.reject_reversal and gated.reject_retreat
+    assert gated.nominal_dt_s == 2e-3
+    assert (
+        DirectionEstimatorParams.paper(0.5, (1.0, 0.0, 0.0), nominal_dt_s=4e-3).nominal_dt_s == 4e-3
+    )
+    with pytest.raises(ParameterError, match="v_d_m_s"):
+        DirectionEstimatorParams.gated(0.5, (1.0, 0.0, 0.0), 0.0)

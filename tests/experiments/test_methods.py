@@ -11,17 +11,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pliant.control.estimator import PAPER_MIN_SPEED_M_S, DirectionEstimatorParams
+from pliant.control.estimator import (
+    GATED_MAX_TURN_RATE_RAD_S,
+    GATED_MIN_DISPLACEMENT_M,
+    GATED_MIN_SPEED_FRACTION,
+    PAPER_MIN_SPEED_M_S,
+    DirectionEstimatorParams,
+)
 from pliant.control.strategies import ForceAdaptiveDirectionParams
 from pliant.errors import ParameterError
-from pliant.experiments.methods import (
-    ESTIMATOR_MAX_TURN_RATE_RAD_S,
-    ESTIMATOR_MIN_DISPLACEMENT_M,
-    ESTIMATOR_MIN_SPEED_FRACTION,
-    METHODS,
-    Method,
-    method,
-)
+from pliant.experiments.methods import METHODS, Method, method
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "methods.md"
 DT = 1e-3  # [s]
@@ -119,13 +118,13 @@ def test_an_unknown_method_raises_listing_the_known_ones() -> None:
 def test_the_gated_estimator_gates_speed_at_0_4_v_d_and_displacement_at_10_mm(
     v_d: float,
 ) -> None:
-    assert ESTIMATOR_MIN_SPEED_FRACTION == 0.4 and ESTIMATOR_MIN_DISPLACEMENT_M == 0.01
+    assert GATED_MIN_SPEED_FRACTION == 0.4 and GATED_MIN_DISPLACEMENT_M == 0.01
     params = method("gated").direction(v_d, 0.5, D0)
     assert isinstance(params, DirectionEstimatorParams)
     assert params.min_speed_m_s == pytest.approx(0.4 * v_d)
     assert params.min_displacement_m == 0.01
     assert params.reject_reversal and params.reject_retreat
-    assert params.max_turn_rate_rad_s == ESTIMATOR_MAX_TURN_RATE_RAD_S == 1.0
+    assert params.max_turn_rate_rad_s == GATED_MAX_TURN_RATE_RAD_S == 1.0
     adaptive = method("adaptive").direction(v_d, 0.5, D0)
     assert isinstance(adaptive, ForceAdaptiveDirectionParams)
     assert adaptive.min_speed_m_s == pytest.approx(0.4 * v_d)  # the same motion gate
