@@ -38,7 +38,7 @@ BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d /
 
 SUPERVISOR = SupervisorParams(max_repeated_readings=10)
 """The supervisor of every trial: the library's limits and sensor checks (an F/T sensor of
-±400 N and ±40 N·m, jumps of at most 10 N and 1.5 N·m a sample), and a frozen-stream check: the
+±400 N and ±40 N·m, jumps of at most 50 N and 5 N·m a sample), and a frozen-stream check: the
 simulated sensor's noise (0.1 N a sample) never repeats a reading, so one repeated ten times in
 a row (10 ms at 1 kHz, past the 5 ms after which a reported input age is stale) is a driver
 that no longer reads the sensor (``docs/faults.md``)."""
