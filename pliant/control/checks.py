@@ -44,12 +44,17 @@ def _closed_range(low: float, high: float) -> str:
     return f" in [{low}, {high}]"
 
 
-def real(name: str, value: float, low: float = -math.inf, high: float = math.inf) -> float:
-    """A finite real number in the closed interval [low, high] (either bound may be infinite)."""
+def _float(name: str, value: float) -> float:
+    """``value`` as a float, or ParameterError naming ``name`` (finite or not)."""
     try:
-        x = float(value)
+        return float(value)
     except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+
+
+def real(name: str, value: float, low: float = -math.inf, high: float = math.inf) -> float:
+    """A finite real number in the closed interval [low, high] (either bound may be infinite)."""
+    x = _float(name, value)
     if not math.isfinite(x) or not low <= x <= high:
         raise ParameterError(
             f"{name} must be a finite number{_closed_range(low, high)}, got {value!r}"
@@ -60,10 +65,7 @@ def real(name: str, value: float, low: float = -math.inf, high: float = math.inf
 def positive(name: str, value: float, high: float = math.inf) -> float:
     """A finite real number in (0, high]."""
     interval = "> 0" if math.isinf(high) else f"in (0, {high}]"
-    try:
-        x = float(value)
-    except (TypeError, ValueError, OverflowError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    x = _float(name, value)
     if not math.isfinite(x):
         raise ParameterError(f"{name} must be a finite number {interval}, got {value!r}")
     if not 0.0 < x <= high:

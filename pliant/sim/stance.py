@@ -277,7 +277,7 @@ def _preference(candidate: _Candidate, names: tuple[str, ...]) -> tuple[float, .
     person chooses a grasp: the first approach (in the order of ``names``) that follows the
     handle to the goal comfortably, its grasp with the largest margin; else the first approach
     that follows at all, its grasp with the largest margin (margins of 1–2 % of a joint's range
-    are no reason to grasp a cupboard door obliquely rather than from the front); else the
+    are no reason to grasp an oven door obliquely rather than from the front); else the
     start posed furthest along the path, then by its margin, then by the order."""
     order = -float(names.index(candidate.approach))
     if _comfortable(candidate):
