@@ -32,7 +32,7 @@ import numpy as np
 
 from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
-from pliant.experiments.trial import TrialSpec, trial_controller
+from pliant.experiments.trial import TrialSpec, build_world, runaway, trial_controller
 from pliant.sim.mechanisms import PRESETS
 from pliant.sim.mechanisms import goal as mechanism_goal
 from pliant.sim.robot import N_ARM, N_BASE
@@ -48,7 +48,6 @@ START_S = 0.5
 TRIGGERS = ("start", "loaded", "moving", "half")
 KINDS = ("sensor", "loop", "world")  # the grasp must be kept through a sensor or loop fault
 WORLD_ACTIONS = ("lock", "release", "weaken")  # what a WorldEvent does
-RUNAWAY_SPEED = 20.0  # any joint faster than this [m/s, rad/s]: the simulation blew up
 
 
 @dataclass(frozen=True)
@@ -290,14 +289,7 @@ def run_fault(fault: Fault, spec: TrialSpec | None = None) -> FaultResult:
     """Run one fault on ``spec`` (:func:`fault_spec` when None); module docstring."""
     started = time.perf_counter()
     spec = fault_spec() if spec is None else spec
-    world = World(
-        spec.mechanism,
-        spec.placement,
-        seed=spec.seed,
-        encoder_gear_ratio=spec.encoder_gear_ratio,
-        approach=spec.approach,
-        obstacles=fault.obstacles,
-    )
+    world = build_world(spec, fault.obstacles)
     controller, robot, first = trial_controller(spec, world)
     dt = world.control_dt_s
     limit = controller.params.supervisor.force_limit_n
@@ -366,7 +358,7 @@ def run_fault(fault: Fault, spec: TrialSpec | None = None) -> FaultResult:
         if world.collisions():
             verdict = "collision"
             break
-        if not (np.abs(world.data.qvel) < RUNAWAY_SPEED).all():
+        if runaway(world.data.qvel.tolist()):
             verdict = "unstable"
             break
         if stop is None and opening >= goal:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -42,7 +42,7 @@ from pliant.sim.robot import (
     robot_model,
 )
 from pliant.sim.stance import APPROACHES, Placement
-from pliant.sim.world import ENCODER_GEAR_RATIO, World
+from pliant.sim.world import ENCODER_GEAR_RATIO, Obstacle, World
 
 OUTCOMES = (
     "opened",
@@ -227,14 +227,16 @@ class TrialResult:
         return Path(path)
 
 
-def build_world(spec: TrialSpec) -> World:
-    """The world of ``spec`` (raises PlacementError if the arm cannot reach the handle)."""
+def build_world(spec: TrialSpec, obstacles: Sequence[Obstacle] = ()) -> World:
+    """The world of ``spec``, with ``obstacles`` besides the mechanism (raises PlacementError
+    if the arm cannot reach the handle)."""
     return World(
         spec.mechanism,
         spec.placement,
         seed=spec.seed,
         encoder_gear_ratio=spec.encoder_gear_ratio,
         approach=spec.approach,
+        obstacles=obstacles,
     )
 
 
@@ -332,7 +334,7 @@ def run_trial(
         recorder.tick(tick, out)
         if on_tick is not None:
             on_tick(tick, world)
-        if _runaway(qvel.tolist()):
+        if runaway(qvel.tolist()):
             outcome, reason = "unstable", "simulation diverged (non-finite or runaway velocity)"
             break
         if not world.grasp_held:
@@ -371,7 +373,7 @@ def run_trial(
     )
 
 
-def _runaway(speeds: list[float]) -> bool:
+def runaway(speeds: list[float]) -> bool:
     """Whether any joint speed is non-finite or reaches :data:`UNSTABLE_SPEED` (Python floats:
     cheaper than numpy calls for 11 values, every tick; a plain loop is cheaper than any())."""
     for speed in speeds:  # noqa: SIM110
