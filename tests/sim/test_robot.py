@@ -134,10 +134,10 @@ def test_joint_ranges_are_sane(model: mujoco.MjModel, idx: RobotIndices) -> None
     lower, upper = idx.q_lower[N_BASE:], idx.q_upper[N_BASE:]
     assert np.all(lower < upper)
     assert np.all(upper - lower < 2 * np.pi)  # no full circles
-    assert (lower[0], upper[0]) == (-0.40, 0.25)  # lift [m]
+    assert (lower[0], upper[0]) == (-0.55, 0.25)  # lift [m]
     assert (lower[4], upper[4]) == (0.0, 2.4)  # elbow: straight to well bent
     assert (lower[6], upper[6]) == (-2.0, 2.0)  # wrist yaw, widened
-    assert (lower[7], upper[7]) == (-1.4, 1.4)  # wrist pitch, widened
+    assert (lower[7], upper[7]) == (-2.0, 2.0)  # wrist pitch, widened
     for name in (*BASE_JOINTS, LIFT_JOINT):
         assert model.joint(name).damping[0] > 0
     assert model.dof_armature[idx.dof_adr[LIFT]] > 0  # the lift's screw
@@ -171,7 +171,7 @@ def test_ready_posture_is_comfortable(model: mujoco.MjModel, idx: RobotIndices) 
     assert gravity_torque[0] == pytest.approx(torso_and_arm * 9.81, rel=1e-6)
 
 
-@pytest.mark.parametrize(("lift", "height"), [(-0.40, 0.65), (0.0, 1.05), (0.25, 1.30)])
+@pytest.mark.parametrize(("lift", "height"), [(-0.55, 0.50), (0.0, 1.05), (0.25, 1.30)])
 def test_the_lift_moves_the_shoulder_over_its_documented_heights(
     model: mujoco.MjModel, lift: float, height: float
 ) -> None:
@@ -190,7 +190,7 @@ def test_the_lift_moves_the_shoulder_over_its_documented_heights(
     np.testing.assert_allclose(data.site_xmat[grasp], at_zero.site_xmat[grasp], atol=1e-12)
 
 
-def test_the_column_stays_on_the_base_inside_the_torso_at_every_lift(
+def test_the_column_stays_on_the_base_below_the_torso_top_at_every_lift(
     model: mujoco.MjModel, idx: RobotIndices
 ) -> None:
     column, torso = model.geom("column"), model.geom("torso")
@@ -200,9 +200,11 @@ def test_the_column_stays_on_the_base_inside_the_torso_at_every_lift(
         data = _at(model, np.r_[lift, STRETCHED[1:]])  # (the ready elbow meets the chassis low)
         column_top = data.geom_xpos[column.id][2] + column.size[2]
         torso_bottom = data.geom_xpos[torso.id][2] - torso.size[2]
-        assert column_top == pytest.approx(0.78)  # fixed on the base
-        assert torso_bottom == pytest.approx(0.50 + lift)
-        assert torso_bottom < column_top  # the column never shows
+        torso_top = data.geom_xpos[torso.id][2] + torso.size[2]
+        assert column_top == pytest.approx(0.65)  # fixed on the base
+        assert torso_bottom == pytest.approx(0.58 + lift)
+        assert column_top <= torso_top + 1e-9  # the column never pokes out above the torso
+        assert torso_bottom > 0.02  # nor does the torso reach the floor
         assert data.ncon == 0  # the torso sinks into the chassis, its parent's: no contact
 
 

@@ -9,15 +9,16 @@
   Joints (q = (x, y, yaw, lift, q_arm), docs/conventions.md):
     base_x, base_y  slides along world x and y, unbounded      velocity-command servos, 0.5 m/s
     base_yaw        hinge about world z, unbounded             velocity-command servo, 1.0 rad/s
-    torso_lift      slide along z: lowers or raises the torso  [-0.40, 0.25] m   600 N
-                    and the arm (shoulder 0.65-1.30 m high), as the lifts of PR2, TIAGo, Fetch
+    torso_lift      slide along z: lowers or raises the torso  [-0.55, 0.25] m   600 N
+                    and the arm (shoulder 0.50-1.30 m high), as the lifts of PR2, TIAGo, Fetch
+                    (a longer stroke, as Stretch's: an oven door's handle ends 0.2 m up)
     arm_1  shoulder pitch   +: raises the arm                  [-1.7, 1.6] rad   80 N m
     arm_2  shoulder yaw     +: swings the arm inwards (+y)     [-1.4, 1.0] rad   80 N m
     arm_3  upper-arm roll   about the upper arm                [-2.0, 2.0] rad   60 N m
     arm_4  elbow            +: flexes (0 = straight arm)       [ 0.0, 2.4] rad   50 N m
     arm_5  forearm roll     about the forearm                  [-2.4, 2.4] rad   15 N m
     arm_6  wrist yaw        +: turns the hand to +y            [-2.0, 2.0] rad   15 N m
-    arm_7  wrist pitch      +: raises the hand                 [-1.4, 1.4] rad   15 N m
+    arm_7  wrist pitch      +: raises the hand                 [-2.0, 2.0] rad   15 N m
   The axes of arm_1..arm_3 meet at the shoulder centre, those of arm_5..arm_7 at the wrist
   centre (spherical wrist). Upper arm and forearm are 0.30 m long.
 
@@ -146,27 +147,31 @@
       <geom class="visual" type="cylinder" size="0.05"
         fromto="-0.2 -0.225 0.05 -0.2 -0.255 0.05" material="rubber"/>
 
-      <!-- Lift column 0.18 x 0.30 m, fixed on the chassis, from its top to 0.78 m: inside the
-           torso at every lift. -->
-      <geom name="column" class="collision" type="box" size="0.09 0.15 0.215" pos="-0.01 0 0.565"/>
-      <geom class="visual" type="box" size="0.09 0.15 0.215" pos="-0.01 0 0.565"
+      <!-- Lift column 0.18 x 0.30 m, fixed on the chassis, from its top to 0.65 m: below the
+           torso's top at every lift, bare below the torso when the torso is raised (the torso's
+           inner stage, visual only, fills the gap above it). -->
+      <geom name="column" class="collision" type="box" size="0.09 0.15 0.15" pos="-0.01 0 0.50"/>
+      <geom class="visual" type="box" size="0.09 0.15 0.15" pos="-0.01 0 0.50"
         material="drive"/>
 
-      <!-- Torso 0.22 x 0.34 m from 0.50 m up to 1.20 m (at lift 0), sliding over the column
+      <!-- Torso 0.22 x 0.34 m from 0.58 m up to 1.20 m (at lift 0), sliding over the column
            (it sinks into the chassis at the lowest lift: a body never meets its parent);
            front face at x = 0.10 m. -->
       <body name="torso">
-        <joint name="torso_lift" class="lift" axis="0 0 1" range="-0.40 0.25"/>
+        <joint name="torso_lift" class="lift" axis="0 0 1" range="-0.55 0.25"/>
         <inertial pos="-0.01 0 0.85" mass="12" diaginertia="0.55 0.49 0.16"/>
-        <geom name="torso" class="collision" type="box" size="0.11 0.17 0.35" pos="-0.01 0 0.85"/>
-        <geom name="probe_torso_0" class="probe" pos="0.10 0.17 0.6"/>
-        <geom name="probe_torso_1" class="probe" pos="0.10 0.0 0.6"/>
-        <geom name="probe_torso_2" class="probe" pos="0.10 -0.17 0.6"/>
+        <geom name="torso" class="collision" type="box" size="0.11 0.17 0.31" pos="-0.01 0 0.89"/>
+        <geom name="probe_torso_0" class="probe" pos="0.10 0.17 0.65"/>
+        <geom name="probe_torso_1" class="probe" pos="0.10 0.0 0.65"/>
+        <geom name="probe_torso_2" class="probe" pos="0.10 -0.17 0.65"/>
         <geom name="probe_torso_3" class="probe" pos="0.10 0.17 1.0"/>
         <geom name="probe_torso_4" class="probe" pos="0.10 0.0 1.0"/>
         <geom name="probe_torso_5" class="probe" pos="0.10 -0.17 1.0"/>
-        <geom class="visual" type="box" size="0.11 0.17 0.35" pos="-0.01 0 0.85"
+        <geom class="visual" type="box" size="0.11 0.17 0.31" pos="-0.01 0 0.89"
           material="torso"/>
+        <!-- Inner stage of the column, below the torso (visual): 0.33-0.58 m at lift 0. -->
+        <geom class="visual" type="box" size="0.08 0.14 0.125" pos="-0.01 0 0.455"
+          material="drive"/>
         <!-- Bracket carrying the right shoulder in front of the torso. -->
         <geom class="visual" type="box" size="0.02 0.04 0.04" pos="0.12 -0.12 1.05"
           material="torso"/>
@@ -215,7 +220,7 @@
                     <geom class="visual" type="sphere" size="0.045" material="drive"/>
 
                     <body name="link7">
-                      <joint name="arm_7" class="wrist" axis="0 -1 0" range="-1.4 1.4"/>
+                      <joint name="arm_7" class="wrist" axis="0 -1 0" range="-2.0 2.0"/>
                       <inertial pos="0.04 0 0" mass="0.2" diaginertia="0.0001 0.0001 0.0001"/>
                       <geom class="visual" type="cylinder" size="0.035" fromto="0.03 0 0 0.06 0 0"
                         material="drive"/>
