@@ -44,9 +44,10 @@ class RobotContacts:
         ]
         self._colliding = tuple(colliding)
         arm_geoms = [g for g in colliding if model.geom_bodyid[g] in arm]
-        body_geoms = [g for g in colliding if model.geom_bodyid[g] in body]
+        self._body_geoms = tuple(g for g in colliding if model.geom_bodyid[g] in body)
+        self._robot_geoms = tuple(g for g in colliding if model.geom_bodyid[g] in self.robot_bodies)
         # (arm geom, base or torso geom) pairs
-        self._self_pairs = tuple((a, b) for a in arm_geoms for b in body_geoms)
+        self._self_pairs = tuple((a, b) for a in arm_geoms for b in self._body_geoms)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points
 
     def contacts(
@@ -67,11 +68,14 @@ class RobotContacts:
                 pairs.append((model.geom(contact.geom1).name, model.geom(contact.geom2).name))
         return tuple(pairs)
 
-    def clearance_m(self, data: mujoco.MjData, bodies: frozenset[int], cap_m: float) -> float:
-        """The smallest distance between the robot and the geoms of ``bodies`` (ids) in
-        ``data`` [m], at most ``cap_m`` (≤ 0 in contact)."""
+    def clearance_m(
+        self, data: mujoco.MjData, bodies: frozenset[int], cap_m: float, body_only: bool = False
+    ) -> float:
+        """The smallest distance between the robot (``body_only``: its base, column and torso,
+        not the arm) and the geoms of ``bodies`` (ids) in ``data`` [m], at most ``cap_m`` (≤ 0
+        in contact)."""
         model, fromto = self._model, self._fromto
-        robot = [g for g in self._colliding if model.geom_bodyid[g] in self.robot_bodies]
+        robot = self._body_geoms if body_only else self._robot_geoms
         other = [g for g in self._colliding if model.geom_bodyid[g] in bodies]
         clearance = cap_m
         for a in robot:

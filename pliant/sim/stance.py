@@ -57,6 +57,14 @@ FURNITURE_CLEARANCE_M = 0.01
 """At the start the robot keeps this far from the static furniture (carcass, plinth) [m]: a
 palm a millimetre from a side panel touches it as soon as the hand moves."""
 
+BASE_FURNITURE_CLEARANCE_M = 0.05
+"""The nominal stance keeps the base, column and torso this far from the static furniture [m]
+(the base's obstacle damper keeps 4 cm once it moves): a pose IK that knows only the hand
+would stand the chassis in a chest's plinth to reach over its lid with a bent wrist."""
+
+BACK_OFF_STEPS = 4
+"""Times the nominal stance may back the base away from the furniture and re-pose the arm."""
+
 PATH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
 """Where along the way to the goal the stance poses the grasp again (shares of the goal)."""
 
@@ -204,7 +212,8 @@ def stance(
     it). Of the valid starts, :func:`_preference` chooses: the first approach that follows
     the handle comfortably, else the first that follows at all, each by its largest smallest
     margin (a rule continuous in the geometry within an approach, so a slightly tilted axis
-    gets the same grasp as an exact one), else the start posed furthest along the path. Later
+    gets the same grasp as an exact one), else the start posed furthest along the path (of
+    those, the first approach's). Later
     approaches are not tried once one follows comfortably.
 
     Args:
@@ -278,13 +287,14 @@ def _preference(candidate: _Candidate, names: tuple[str, ...]) -> tuple[float, .
     handle to the goal comfortably, its grasp with the largest margin; else the first approach
     that follows at all, its grasp with the largest margin (margins of 1–2 % of a joint's range
     are no reason to grasp an oven door obliquely rather than from the front); else the
-    start posed furthest along the path, then by its margin, then by the order."""
+    start posed furthest along the path, then by the order, then by its margin (a margin
+    among grasps that do not follow says little: the controller's base will move)."""
     order = -float(names.index(candidate.approach))
     if _comfortable(candidate):
         return (2.0, order, candidate.score)
     if candidate.follows:
         return (1.0, order, candidate.score)
-    return (0.0, float(candidate.waypoints), candidate.score, order)
+    return (0.0, float(candidate.waypoints), order, candidate.score)
 
 
 class _Waypoint(NamedTuple):
@@ -306,8 +316,10 @@ def _along_the_path(
 ) -> _Candidate:
     """``candidate`` scored also along the motion (:func:`stance`): the same grasp is posed on
     the handle at each waypoint in turn, from the pose at the one before, as the controller's
-    differential IK follows it — by the manipulator alone, or else with the base moving
-    towards or away from the device along ``side``. Its score becomes the smallest of its
+    differential IK follows it — by the manipulator alone, or, where that leaves a joint or
+    the arm's clearance under :data:`COMFORTABLE_MARGIN` or fails, with the base moving
+    towards or away from the device along ``side`` as its follow law would (the larger margin
+    wins). Its score becomes the smallest of its
     start's score and the waypoints' joint margins and clearances; it does not ``follow`` if
     a waypoint is out of reach or the robot touches something static there: a wrist under a
     pushed drawer's handle meets the carcass's bottom panel as the drawer goes in, an arm
@@ -328,6 +340,7 @@ def _along_the_path(
     for passed, waypoint in enumerate(path):
         target = (waypoint.p_world_handle, waypoint.R_world_handle @ R_handle_grasp)
         data.qpos[:] = waypoint.qpos
+        best: tuple[float, np.ndarray] | None = None  # (margin, pose)
         for free, line in ((arm_only, None), (with_base, side[:2])):
             posed, residual = pose_hand(
                 kinematics, q, target, free, limits, q[N_BASE:], PATH_ITERATIONS, line
@@ -336,15 +349,19 @@ def _along_the_path(
                 continue
             data.qpos[robot.qpos_adr] = posed
             mujoco.mj_forward(model, data)
-            if not contacts.contacts(data, ignored=moving):
-                break
-        else:
+            if contacts.contacts(data, ignored=moving):
+                continue
+            arm = posed[N_BASE:]
+            margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
+            margin = min(margin, contacts.self_clearance_m(data) / SELF_CLEARANCE_CAP_M)
+            if best is None or margin > best[0]:
+                best = (margin, posed)
+            if margin >= COMFORTABLE_MARGIN:
+                break  # the arm alone follows comfortably: the base need not move
+        if best is None:
             return candidate._replace(follows=False, waypoints=passed)
-        q = posed
-        arm = q[N_BASE:]
-        margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
-        clearance = contacts.self_clearance_m(data) / SELF_CLEARANCE_CAP_M
-        score = min(score, margin, clearance)
+        score = min(score, best[0])
+        q = best[1]
     return candidate._replace(score=score, waypoints=len(path))
 
 
@@ -377,6 +394,15 @@ def _candidate(
     if np.linalg.norm(heading) < 0.5:  # a steep approach: face the device from the side
         heading = -side[:2]
     heading = heading / np.linalg.norm(heading)
+    if heading @ side[:2] > 0.5:  # the hand would come from beyond the device
+        what = f"the grasp along {R_grasp[:, 0].round(2)} faces the robot's own side"
+        return _Candidate(
+            np.r_[np.zeros(N_BASE), Q_READY],
+            "",
+            R_grasp,
+            -math.inf,
+            PlacementError("approach", what),
+        )
     yaw0 = math.atan2(heading[1], heading[0])
     left = np.array([-heading[1], heading[0]])
     robot = RobotIndices.from_model(model)
@@ -392,6 +418,7 @@ def _candidate(
     if residual[0] > 1e-3:
         what = f"no stance in front of the handle at {p_handle.round(3)} reaches it"
         return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, residual[0], what))
+    q = _backed_off(model, kinematics, q, target, heading, limits, static)
     q[:2] += placement.forward_m * heading + placement.lateral_m * left
     q[2] += placement.yaw_rad
     arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
@@ -439,6 +466,45 @@ def _candidate(
             f"(at least {START_CLEARANCE_M * 1e3:.0f} mm)",
         )
     return _Candidate(q, "", R_grasp, score, failure)
+
+
+def _backed_off(
+    model: mujoco.MjModel,
+    kinematics: MujocoKinematics,
+    q: np.ndarray,
+    target: tuple[np.ndarray, np.ndarray],
+    heading: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    static: frozenset[int],
+) -> np.ndarray:
+    """The nominal stance ``q`` (11,), its base backed away from the device along ``heading``
+    (2,) until its base, column and torso keep :data:`BASE_FURNITURE_CLEARANCE_M` from the
+    ``static`` bodies, the lift and arm re-posed on the handle ``target`` after each step. A
+    step after which the hand no longer reaches the handle, or the base is no clearer (the
+    furniture is beside or behind it), is not taken."""
+    contacts = RobotContacts(model)
+    data = mujoco.MjData(model)
+    qpos_adr = RobotIndices.from_model(model).qpos_adr
+    lift_and_arm = np.r_[[False] * N_BASE, [True] * N_ARM]
+    cap = BASE_FURNITURE_CLEARANCE_M
+
+    def clearance(q: np.ndarray) -> float:
+        data.qpos[qpos_adr] = q
+        mujoco.mj_kinematics(model, data)
+        return contacts.clearance_m(data, static, cap, body_only=True)
+
+    clear = clearance(q)
+    for _ in range(BACK_OFF_STEPS):
+        if clear >= cap - 1e-4:
+            break
+        backed = q.copy()
+        backed[:2] -= (cap - clear + 0.005) * heading
+        backed, residual = pose_hand(kinematics, backed, target, lift_and_arm, limits, Q_READY)
+        backed_clear = clearance(backed)
+        if residual[0] > 1e-3 or backed_clear <= clear:  # out of reach, or nearer behind
+            break
+        q, clear = backed, backed_clear
+    return q
 
 
 _POSE_DAMPING = checks.frozen(1e-4 * np.eye(6))  # λ² I of pose_hand's damped least squares

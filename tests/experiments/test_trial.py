@@ -514,9 +514,9 @@ def test_without_d0_the_controller_starts_from_the_error_and_roll() -> None:
     ("name", "chosen"),
     [
         # grasped from below, the wrist would meet the carcass's bottom panel as the drawer goes
-        # in; from the front the smallest margin along the path is 3 % (of a joint's range),
-        # turned 30° about the bar (the hand tilted down) 8 %
-        ("drawer_pushed-0025", "oblique"),
+        # in; from the front, the base following, the smallest margin along the path is 17 %
+        # of a joint's range
+        ("drawer_pushed-0025", "front"),
         # from the front or above, the base, held off the chest, cannot follow the lip to 70°
         ("lid-0022", "side"),
     ],

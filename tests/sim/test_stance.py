@@ -23,6 +23,7 @@ from pliant.sim.mechanisms import (
 from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices, load_robot_spec
 from pliant.sim.stance import (
     APPROACHES,
+    BASE_FURNITURE_CLEARANCE_M,
     CONSTRAINTS,
     OBLIQUE_RAD,
     PLACEMENT_MARGIN_RAD,
@@ -416,6 +417,45 @@ def test_a_lid_is_set_up_from_above():
     # grasp turned with the lid cannot be posed at the goal (in a trial the arm stops near 30°).
     assert world.stance.approach == "side"
     assert world.truth().collisions == ()
+
+
+def test_the_nominal_stance_keeps_the_base_off_the_furniture_it_reaches_over():
+    """Reaching over a chest to its lid from above, a pose IK that knows only the hand stood the
+    chassis in the chest's plinth (the bent wrist reaches far); the stance backs the base off
+    until its base, column and torso keep their clearance, and the arm reaches from there."""
+    result, model, handle, _ = _stance(LID, approach="above")
+    data = _pose(model, result.q)
+    contacts = RobotContacts(model)
+    static = frozenset({model.body("mech/static").id})
+    cap = BASE_FURNITURE_CLEARANCE_M
+    assert contacts.clearance_m(data, static, cap, body_only=True) >= cap - 1e-3
+    assert contacts.contacts(data) == ()
+    np.testing.assert_allclose(
+        data.site_xpos[model.site(GRASP_SITE).id], data.site_xpos[handle], atol=1e-5
+    )
+
+
+def test_an_oblique_grasp_from_beyond_the_device_is_refused_not_stood_behind_it():
+    """A lid's bar is horizontal, so its oblique approaches lean towards and away from the
+    robot's side: one that comes towards the robot would stand it behind the chest, facing
+    back (it once did, and was chosen). Such a start is refused as an ``approach``."""
+    model, handle = _compiled(LID)
+    side = standing_side(LID)
+    data = _pose(model, np.r_[np.zeros(3), Q_READY])
+    p_handle, R_handle = data.site_xpos[handle], data.site_xmat[handle].reshape(3, 3)
+    towards = [
+        a
+        for a in approach_directions(R_handle, "oblique")
+        if np.linalg.norm(a[:2]) >= 0.5 and a[:2] @ side[:2] > 0.0
+    ]
+    assert towards
+    for a in towards:
+        for bar in (R_handle[:, 2], -R_handle[:, 2]):
+            candidate = _candidate(
+                model, p_handle, grasp_frame(a, bar), Placement(), side, frozenset()
+            )
+            assert candidate.failure is not None
+            assert candidate.failure.constraint == "approach"
 
 
 def test_a_sliding_lid_has_no_standing_side_but_is_held_from_above_given_one():

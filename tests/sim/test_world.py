@@ -179,7 +179,7 @@ def test_a_weakened_grasp_lets_go_at_its_new_force_until_reset():
 
 
 def test_an_obstacle_is_furniture_the_base_sees_and_may_touch():
-    wall = Obstacle((-0.30, 0.0, 0.40), (0.05, 1.50, 0.40))  # behind the robot at the drawer
+    wall = Obstacle((-0.45, 0.0, 0.40), (0.05, 1.50, 0.40))  # 0.15 m behind the robot's back
     plain, walled = (
         World(drawer(), noise=NO_NOISE),
         World(drawer(), noise=NO_NOISE, obstacles=[wall]),
@@ -190,7 +190,7 @@ def test_an_obstacle_is_furniture_the_base_sees_and_may_touch():
     behind = seen.direction_world[:, 0] > 0.9  # from the wall towards the robot: forward
     assert behind.any() and seen.distance_m[behind].min() > 0.1
     data = walled.data
-    data.qpos[walled.robot.qpos_adr[0]] = -0.10  # the base driven back into the wall
+    data.qpos[walled.robot.qpos_adr[0]] = -0.15  # the base driven back into the wall
     mujoco.mj_forward(walled.model, data)
     assert any("obstacle0" in pair for pair in walled.collisions())
 
