@@ -216,7 +216,7 @@ def test_the_description_lists_each_family_s_ranges() -> None:
 # ------------------------------------------------------------------------------ redraws
 
 
-UNREACHABLE = Placement(0.3, 0.3, math.pi / 4)  # 30 cm in, 30 cm left, turned 45°
+UNREACHABLE = Placement(0.3, -0.3, -math.pi / 4)  # 30 cm in, 30 cm right, turned 45° right
 
 
 def test_start_failure_names_the_constraint() -> None:
