@@ -31,6 +31,11 @@ PLACEMENT_MARGIN_RAD = 0.05
 PLACEMENT_ATTEMPTS = 8
 """Initial guesses tried by the set-up IK: the ready posture, then seeded random ones."""
 
+RESEEDS = 3
+"""Other arm postures (seeded random starts of the set-up IK) tried for a grasp that cannot be
+followed to the goal from its first posture: the arm holds a handle many ways, and the first
+may start a wrist near its limit that the motion then drives onto it."""
+
 
 APPROACHES = ("front", "above", "below", "side", "oblique")
 """The ways the hand may come to the handle, in the order ``auto`` tries them."""
@@ -263,7 +268,22 @@ def stance(
                 )
                 tried.append(candidate)
                 if candidate.failure is None:
-                    valid.append(_along_the_path(model, candidate, R_handle, path, side, moving))
+                    candidate = _along_the_path(model, candidate, R_handle, path, side, moving)
+                    for seed in range(1, RESEEDS + 1):
+                        if candidate.follows:
+                            break
+                        other = _candidate(
+                            model, p_handle, R_grasp, placement, side, static, seed
+                        )._replace(approach=name)
+                        if other.failure is None:
+                            other = _along_the_path(model, other, R_handle, path, side, moving)
+                            if (other.follows, other.waypoints, other.score) > (
+                                candidate.follows,
+                                candidate.waypoints,
+                                candidate.score,
+                            ):
+                                candidate = other
+                    valid.append(candidate)
         if any(_comfortable(c) for c in valid):
             break  # a later approach cannot be preferred (see below)
     if valid:
@@ -388,8 +408,11 @@ def _candidate(
     placement: Placement,
     side: np.ndarray,
     static: frozenset[int],
+    seed: int = 0,
 ) -> _Candidate:
-    """The start that holds the handle with the grasp frame ``R_grasp``, and its checks."""
+    """The start that holds the handle with the grasp frame ``R_grasp``, and its checks: the
+    arm posed from the nominal stance's posture first (``seed`` 0) or from postures drawn
+    with ``seed`` alone."""
     heading = R_grasp[:2, 0]
     if np.linalg.norm(heading) < 0.5:  # a steep approach: face the device from the side
         heading = -side[:2]
@@ -423,10 +446,10 @@ def _candidate(
     q[2] += placement.yaw_rad
     arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
     nominal_arm = q[N_BASE:].copy()
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     best = (math.inf, math.inf)
     for attempt in range(PLACEMENT_ATTEMPTS):
-        q[N_BASE:] = nominal_arm if attempt == 0 else rng.uniform(*limits)
+        q[N_BASE:] = nominal_arm if attempt == seed == 0 else rng.uniform(*limits)
         q, residual = pose_hand(kinematics, q, target, arm_only, limits, pull_to=None)
         if residual[0] < 1e-5 and residual[1] < 1e-4:
             break

@@ -528,6 +528,19 @@ def test_the_stance_takes_an_approach_that_can_be_posed_at_the_goal(name: str, c
     assert build_world(trial.spec).stance.approach == chosen
 
 
+def test_a_grasp_not_followed_from_its_first_posture_is_posed_again() -> None:
+    """standard's door_pushed-0008 can be held from the front only; its first posture has
+    both wrist joints near their limits (arm_6 1.73, arm_7 1.94 of 2.0 rad), the door turning
+    in drives them onto them at once, and the trial timed out at 0.28 of 1.05 rad. Posed again
+    from other seeds, the wrist starts well inside its range (and the trial opens)."""
+    trial = draw_trial(suite_def("standard").seed, 8)
+    assert trial.name == "door_pushed-0008"
+    stance = build_world(trial.spec).stance
+    assert stance.approach == "front"
+    wrist = stance.q[-2:]  # arm_6, arm_7 [rad], ranges ±2.0
+    assert np.all(np.abs(wrist) < 1.6)
+
+
 def test_two_writers_of_one_series_never_collide(tmp_path: Path) -> None:
     """Two threads save the same series file at once (as two runs on one folder would): every
     save succeeds and what is on disk is always a whole file."""
