@@ -14,8 +14,11 @@ Blocks, in the order of the data flow (``docs/controller.md``):
 - :class:`JointPD` -- the inner joint loop (Sec. II-B).
 - :class:`Supervisor` -- limits, goal, stall, invalid or stale inputs.
 - :class:`WholeBodyController` -- the whole 1 kHz tick; kinematics injected (:class:`Kinematics`).
+- :mod:`pliant.control.defaults` -- the documented parameter set (gains, deadbands, the gated
+  estimator, the supervisor's limits, v_d and T_MA).
 """
 
+from pliant.control import defaults
 from pliant.control.admittance import (
     AdmittanceOutput,
     TranslationalAdmittance,
@@ -105,5 +108,6 @@ __all__ = [
     "WholeBodyIKParams",
     "WrenchConditioner",
     "WrenchConditioningParams",
+    "defaults",
     "project_onto",
 ]

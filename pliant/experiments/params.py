@@ -2,23 +2,25 @@
 parameters"), and its binding to the simulated robot.
 
 The paper leaves the gains open ("chosen heuristically so that no contact instability
-occurred"). Ours, and why, are in ``docs/controller.md``; the figures that justify them come
-from ``pliant reproduce``.
+occurred"). The task-space ones (admittance, force-follow, deadbands, the gated estimator) are
+:mod:`pliant.control.defaults`, explained in ``docs/controller.md``; this module adds what is
+the simulated robot's (tool, limits, joint gains, IK weights); the figures that justify them
+come from ``pliant reproduce``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from pliant.control.admittance import TranslationalAdmittanceParams
+from pliant.control import defaults
 from pliant.control.controller import ControllerParams
 from pliant.control.ik import WholeBodyIKParams
 from pliant.control.joint_pd import JointPDParams
 from pliant.control.limits import CollisionAvoidanceParams
-from pliant.control.operator import DirectionSourceParams, OperatorParams
-from pliant.control.rotation import RotationalFollowerParams
+from pliant.control.operator import DirectionSourceParams
 from pliant.control.supervisor import SupervisorParams
-from pliant.control.wrench import WrenchConditioningParams
 from pliant.sim.robot import Q_READY, RobotIndices, tool_conditioning
 
 # The manipulator's joint loop: the torso lift [N/m, N·s/m], then the arm [N·m/rad, N·m·s/rad].
@@ -36,9 +38,10 @@ OBSTACLE_DAMPER = CollisionAvoidanceParams(
 BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d / k_b (1–5 cm)
 
 
-SUPERVISOR = SupervisorParams(max_repeated_readings=10)
-"""The supervisor of every trial: the library's limits and sensor checks (an F/T sensor of
-±400 N and ±40 N·m, jumps of at most 50 N and 5 N·m a sample), and a frozen-stream check: the
+SUPERVISOR = dataclasses.replace(defaults.SUPERVISOR, max_repeated_readings=10)
+"""The supervisor of every trial: the library's limits and sensor checks
+(:data:`pliant.control.defaults.SUPERVISOR`: an F/T sensor of ±400 N and ±40 N·m, jumps of at
+most 50 N and 5 N·m a sample), and a frozen-stream check: the
 simulated sensor's noise (0.1 N a sample) never repeats a reading, so one repeated ten times in
 a row (10 ms at 1 kHz, past the 5 ms after which a reported input age is stale) is a driver
 that no longer reads the sensor (``docs/faults.md``)."""
@@ -77,21 +80,8 @@ def controller_params(
     """
     robot = RobotIndices.from_model(model)
     comfort = Q_READY if q_comfort_arm is None else q_comfort_arm
-    mass, com, grasp = tool_conditioning(model)
-    operator = OperatorParams(
-        v_d_m_s=v_d_m_s,
-        estimator=direction,
-        translation=TranslationalAdmittanceParams(
-            mass_kg=5.0, damping_n_s_m=150.0, stiffness_n_m=300.0, project=project
-        ),
-        rotation=RotationalFollowerParams(inertia_kg_m2=0.05, damping_nm_s_rad=2.0),
-        conditioning=WrenchConditioningParams(
-            tool_mass_kg=mass,
-            tool_com_sensor_m=com,
-            p_sensor_grasp_m=grasp,
-            force_deadband_n=0.5,
-            torque_deadband_nm=0.05,
-        ),
+    operator = defaults.operator(
+        direction, v_d_m_s, project, defaults.wrench_conditioning(*tool_conditioning(model))
     )
     weights = np.r_[LIFT_WEIGHT, [1.0] * (len(MANIPULATOR_P_GAIN) - 1)]  # (8,)
     if fixed_base:

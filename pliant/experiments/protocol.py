@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, defaults
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.runner import Job, Plan, run_trials
@@ -48,10 +48,10 @@ Every corner of the offset/yaw box places without PlacementError for all three p
 YAW_RAD = math.radians(10.0)
 """Placement: extra heading ~ U[−YAW_RAD, YAW_RAD] [rad]."""
 
-V_D_RANGE_M_S = (0.01, 0.05)
+V_D_RANGE_M_S = defaults.PAPER_V_D_RANGE_M_S
 """v_d ~ U[0.01, 0.05] m/s (Sec. III-C)."""
 
-WINDOW_RANGE_S = (0.3, 1.0)
+WINDOW_RANGE_S = defaults.PAPER_T_MA_RANGE_S
 """T_MA ~ U[0.3, 1.0] s (Sec. III-C)."""
 
 D0_ERROR_RAD = math.pi / 4

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from pliant import files
-from pliant.control import checks
+from pliant.control import checks, defaults
 from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
 from pliant.control.supervisor import Status
@@ -111,8 +111,8 @@ class TrialSpec:
 
     mechanism: Mechanism
     placement: Placement = field(default_factory=Placement)
-    v_d_m_s: float = 0.03
-    window_s: float = 0.5
+    v_d_m_s: float = defaults.V_D_M_S
+    window_s: float = defaults.T_MA_S
     d0_error_rad: float = math.pi / 4
     d0_roll_rad: float = 0.0
     d0: ArrayLike | None = None
