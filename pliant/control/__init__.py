@@ -9,6 +9,8 @@ Blocks, in the order of the data flow (``docs/controller.md``):
 - :class:`TranslationalAdmittance` -- eq. (1)–(3): attractor ``v_d d`` → compliant velocity.
 - :class:`RotationalFollower` -- eq. (4): moment → angular velocity (zero stiffness).
 - :class:`MechanismOperator` -- the four above in one tick → desired hand twist.
+- :class:`CartesianController` -- the Cartesian mode: the operator and the supervisor, for a
+  robot that takes a hand twist (its own OSC, IK or Cartesian velocity interface).
 - :class:`WholeBodyIK` -- whole-body differential IK of base and arm (Sec. II-B, II-D), with
   :class:`CollisionAvoidanceParams` for self-collision avoidance.
 - :class:`JointPD` -- the inner joint loop (Sec. II-B).
@@ -25,6 +27,7 @@ from pliant.control.admittance import (
     TranslationalAdmittanceParams,
     project_onto,
 )
+from pliant.control.cartesian import CartesianController, CartesianOutput, CartesianParams
 from pliant.control.controller import ControllerParams, ControlOutput, WholeBodyController
 from pliant.control.estimator import (
     DirectionEstimate,
@@ -69,6 +72,9 @@ __all__ = [
     "AdmittanceOutput",
     "ArmProximity",
     "BaseProximity",
+    "CartesianController",
+    "CartesianOutput",
+    "CartesianParams",
     "CollisionAvoidanceLimit",
     "CollisionAvoidanceParams",
     "CollisionKinematics",

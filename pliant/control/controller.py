@@ -7,15 +7,19 @@ One :meth:`WholeBodyController.step` runs, in this order (the one-way data flow 
                                                          stale)
     q               ──► Kinematics.evaluate             (hand pose, J_world: injected)
     J q̇            ──► hand velocity ─┐
-    raw F/T, R      ──────────────────┴► MechanismOperator ──► twist ẋ_d   (eq. 1–4)
-    wrench, ṗ_filt  ──► Supervisor.step                 (limits, goal, stall)
+    raw F/T, R      ──────────────────┴► CartesianController.advance:
+                        MechanismOperator ──► twist ẋ_d   (eq. 1–4)
+                        Supervisor.step                 (limits, goal, stall)
     q               ──► Kinematics.distances            (self-collision pairs: injected)
     ẋ_d             ──► WholeBodyIK ──► q̇_d (base + arm) (Sec. II-B, II-D)
     q̇_d (arm)      ──► JointPD ──► τ                   (Sec. II-B)
     ẋ_d, q̇_d, τ    ──► Supervisor.check_outputs         (every command finite)
 
-The base joints are velocity-commanded (their q̇_d goes to the base); the arm joints are
-torque-commanded through the joint PD with the caller's feed-forward (gravity).
+The task-space part (operator and supervisor) is the Cartesian mode's
+(:class:`~pliant.control.cartesian.CartesianController`, for robots that take a hand twist);
+this controller adds the IK and the joint PD. The base joints are velocity-commanded (their
+q̇_d goes to the base); the arm joints are torque-commanded through the joint PD with the
+caller's feed-forward (gravity).
 
 Inputs of the wrong shape raise :class:`~pliant.errors.ParameterError` naming the argument
 before any state changes (lists and tuples are taken as vectors); inputs of the right shape but
@@ -32,7 +36,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import inputs
+from pliant.control.cartesian import CartesianController, CartesianParams
 from pliant.control.checks import ArrayLike
 from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
@@ -44,8 +49,8 @@ from pliant.control.limits import (
     base_obstacle_distances,
     merge_distances,
 )
-from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
-from pliant.control.supervisor import Status, Supervisor, SupervisorParams, SupervisorState
+from pliant.control.operator import OperatorOutput, OperatorParams
+from pliant.control.supervisor import Status, SupervisorParams, SupervisorState
 from pliant.errors import ParameterError
 
 
@@ -59,6 +64,8 @@ class ControllerParams:
         joint_pd: PD of the arm joints (n − n_base of them).
         supervisor: limits, goal and stall detection.
         R_hand_sensor: orientation of the F/T sensor frame in the hand frame, shape (3, 3).
+        cartesian: the Cartesian mode's part of these (operator, supervisor, R_hand_sensor),
+            derived.
     """
 
     operator: OperatorParams
@@ -66,14 +73,14 @@ class ControllerParams:
     joint_pd: JointPDParams
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
     R_hand_sensor: ArrayLike = field(default_factory=lambda: np.eye(3))
+    cartesian: CartesianParams = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for name, kind in (
-            ("operator", OperatorParams),
-            ("ik", WholeBodyIKParams),
-            ("joint_pd", JointPDParams),
-            ("supervisor", SupervisorParams),
-        ):
+        # operator, supervisor, R_hand_sensor and the stable steps: checked as the Cartesian mode's
+        cartesian = CartesianParams(self.operator, self.supervisor, self.R_hand_sensor)
+        object.__setattr__(self, "cartesian", cartesian)
+        object.__setattr__(self, "R_hand_sensor", cartesian.R_hand_sensor)
+        for name, kind in (("ik", WholeBodyIKParams), ("joint_pd", JointPDParams)):
             if not isinstance(getattr(self, name), kind):
                 raise ParameterError(f"{name} must be a {kind.__name__}")
         n_arm = self.ik.n_joints - self.ik.n_base
@@ -82,19 +89,6 @@ class ControllerParams:
                 f"joint_pd must have {n_arm} joints (ik has {self.ik.n_joints} joints, "
                 f"{self.ik.n_base} of them base), got {self.joint_pd.n_joints}"
             )
-        object.__setattr__(
-            self, "R_hand_sensor", checks.rotation_matrix("R_hand_sensor", self.R_hand_sensor)
-        )
-        max_dt = self.supervisor.max_dt_s
-        for block, bound, closed in (
-            ("operator.translation", self.operator.translation.max_stable_dt_s, True),
-            ("operator.rotation", self.operator.rotation.max_stable_dt_s, False),
-        ):
-            if max_dt > bound or (max_dt == bound and not closed):
-                raise ParameterError(
-                    f"supervisor.max_dt_s must be below the stable step of {block} "
-                    f"({bound:.6g} s): a tick that long would make it diverge, got {max_dt:g} s"
-                )
 
 
 class ControlOutput(NamedTuple):
@@ -106,36 +100,6 @@ class ControlOutput(NamedTuple):
     operator: OperatorOutput | None  # None when the inputs were invalid
     supervisor: SupervisorState
     ik: IKSolution | None  # None when the inputs were invalid
-
-
-_FLOAT64 = np.dtype(np.float64)
-
-
-def _vector(name: str, value: object, size: int, unit: str) -> np.ndarray:
-    """``value`` as a float vector of shape (size,), or ParameterError naming ``name``.
-
-    The slow path of :meth:`WholeBodyController.step`: taken only for an input that is not
-    already a float64 array of that shape (a list, a tuple, an int array, a wrong shape).
-    """
-    expected = f"{name} must be a vector of shape ({size},) [{unit}]"
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        raise ParameterError(f"{expected}, got {type(value).__name__} {value!r}") from None
-    if array.shape != (size,):
-        raise ParameterError(f"{expected}, got shape {array.shape}")
-    return array
-
-
-def _scalar(name: str, value: object, unit: str) -> float:
-    """``value`` as a float, or ParameterError naming ``name`` (a bool, None, a string, an
-    array). The slow path of :meth:`WholeBodyController.step`, for a value not already a float
-    (an int, a numpy scalar)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(
-            f"{name} must be a number [{unit}], got {type(value).__name__} {value!r}"
-        )
-    return float(value)
 
 
 class WholeBodyController:
@@ -162,8 +126,9 @@ class WholeBodyController:
         self.kinematics = kinematics
         # Checked once: isinstance against a runtime Protocol costs microseconds per tick.
         self._point_kinematics = isinstance(kinematics, PointKinematics)
-        self.operator = MechanismOperator(params.operator)
-        self.supervisor = Supervisor(params.supervisor)
+        self.cartesian = CartesianController(params.cartesian)
+        self.operator = self.cartesian.operator
+        self.supervisor = self.cartesian.supervisor
         self.joint_pd = JointPD(params.joint_pd)
         self._n_base = params.ik.n_base
         self._n = params.ik.n_joints
@@ -171,26 +136,22 @@ class WholeBodyController:
         self._max_dt_s = params.supervisor.max_dt_s
         speed = params.supervisor.joint_speed_range
         self._joint_speed = math.inf if speed is None else speed
-        self._R_hand_sensor = params.R_hand_sensor
-        # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
-        self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))
         self._base_heading_rad: float | None = None  # the yaw the base follow keeps (reset)
 
-    def reset(self, q: np.ndarray, wrench_sensor: np.ndarray) -> None:
+    def reset(self, q: ArrayLike, wrench_sensor: ArrayLike, d0: ArrayLike | None = None) -> None:
         """Start at rest at ``q`` (n,), taring the F/T sensor with ``wrench_sensor`` (6,).
 
         Call it with the hand at rest and no contact force expected other than the tool's
         weight (the tare keeps what the tool-gravity model does not explain as bias). With a
         base follow, the base turns to face the hand at ``q`` as in its comfort posture
         (:meth:`~pliant.control.ik.WholeBodyIK.facing_heading_rad`) and keeps that heading
-        for the whole run.
+        for the whole run. ``d0``: this run's initial direction (3,), world frame, non-zero;
+        None for the direction source's own (:meth:`CartesianController.reset`).
         """
-        q = _vector("q", q, self._n, "m, rad")
-        wrench_sensor = _vector("wrench_sensor", wrench_sensor, 6, "N, N·m")
+        q = inputs.vector("q", q, self._n, "m, rad")
+        wrench_sensor = inputs.vector("wrench_sensor", wrench_sensor, 6, "N, N·m")
         hand = self.kinematics.evaluate(q)
-        self.supervisor.reset(wrench_sensor)  # refuses a reading out of the sensor's range
-        self.operator.reset()
-        self.operator.conditioner.tare(wrench_sensor, hand.R_world_hand @ self._R_hand_sensor)
+        self.cartesian.reset(d0, wrench_sensor, hand.R_world_hand)
         self.joint_pd.reset(q[self._n_base :])
         self._base_heading_rad = self.ik.facing_heading_rad(q, hand.p_world_hand)
 
@@ -234,19 +195,19 @@ class WholeBodyController:
         # Types and shapes first, before any state changes; a float64 array of the shape costs
         # 3 tests, a float 1.
         if type(dt) is not float:
-            dt = _scalar("dt", dt, "s")
+            dt = inputs.scalar("dt", dt, "s")
         if type(input_age_s) is not float:
-            input_age_s = _scalar("input_age_s", input_age_s, "s")
-        if type(q) is not np.ndarray or q.shape != (n,) or q.dtype != _FLOAT64:
-            q = _vector("q", q, n, "m, rad")
-        if type(qdot) is not np.ndarray or qdot.shape != (n,) or qdot.dtype != _FLOAT64:
-            qdot = _vector("qdot", qdot, n, "m/s, rad/s")
+            input_age_s = inputs.scalar("input_age_s", input_age_s, "s")
+        if not inputs.is_array(q, (n,)):
+            q = inputs.vector("q", q, n, "m, rad")
+        if not inputs.is_array(qdot, (n,)):
+            qdot = inputs.vector("qdot", qdot, n, "m/s, rad/s")
         wrench = wrench_sensor
-        if type(wrench) is not np.ndarray or wrench.shape != (6,) or wrench.dtype != _FLOAT64:
-            wrench = _vector("wrench_sensor", wrench, 6, "N, N·m")
+        if not inputs.is_array(wrench, (6,)):
+            wrench = inputs.vector("wrench_sensor", wrench, 6, "N, N·m")
         n_arm = self._n_arm
-        if type(tau_ff) is not np.ndarray or tau_ff.shape != (n_arm,) or tau_ff.dtype != _FLOAT64:
-            tau_ff = _vector("tau_ff", tau_ff, n_arm, "N·m")
+        if not inputs.is_array(tau_ff, (n_arm,)):
+            tau_ff = inputs.vector("tau_ff", tau_ff, n_arm, "N·m")
         if (
             not self._point_kinematics
             and arm_proximity is not None
@@ -260,16 +221,10 @@ class WholeBodyController:
         if state.status is not Status.RUNNING and not state.status.holds_compliant:
             return self._safe_stop(dt, q, qdot, tau_ff, state)
         hand = self.kinematics.evaluate(q)
-        J = hand.J_world  # (6, n)
-        v_world_hand = J[:3] @ qdot  # (3,) measured hand velocity
-        R_world_sensor = (
-            hand.R_world_hand if self._sensor_is_hand else hand.R_world_hand @ self._R_hand_sensor
+        v_world_hand = hand.J_world[:3] @ qdot  # (3,) measured hand velocity
+        op, state = self.cartesian.advance(
+            dt, v_world_hand, hand.p_world_hand, hand.R_world_hand, wrench
         )
-        op = self.operator.step(dt, wrench, R_world_sensor, v_world_hand, hand.p_world_hand)
-        state = self.supervisor.step(dt, op.wrench, op.v_filtered)
-        status = state.status  # RUNNING tested first: cheaper than the property, every tick
-        if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:
-            self.operator.halt()
         q_ref = q.copy()
         q_ref[nb:] = pd.q_d  # the limits apply to the integrated reference
         distances = (

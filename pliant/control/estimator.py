@@ -182,6 +182,13 @@ def check_source_fields(params: object) -> None:
     set_(params, "nominal_dt_s", checks.positive("nominal_dt_s", params.nominal_dt_s))
 
 
+def initial_direction(params_d0: np.ndarray, d0: ArrayLike | None) -> np.ndarray:
+    """The direction a source holds after ``reset(d0)``: ``d0`` as a read-only unit vector
+    (ParameterError naming it if it is not a non-zero (3,) vector), or ``params_d0`` (already
+    one) when None."""
+    return params_d0 if d0 is None else checks.unit_vector("d0", d0)
+
+
 GATED_MIN_SPEED_FRACTION = 0.4
 """The ``gated`` estimator (:meth:`DirectionEstimatorParams.gated`) trusts a filtered speed
 above this fraction of v_d: slower motion is stall, jitter or encoder noise, not the
@@ -332,8 +339,13 @@ class DirectionSource(Protocol):
     """Where the operator's motion direction ``d`` comes from: the paper's estimator
     (:class:`DirectionEstimator`) or an alternative strategy. Built by ``params.build()``."""
 
-    def reset(self) -> None:
-        """Back to the initial direction, history emptied."""
+    def reset(self, d0: ArrayLike | None = None) -> None:
+        """Back to the initial direction, history emptied.
+
+        Args:
+            d0: the initial direction of this run, shape (3,), non-zero (normalised;
+                :func:`initial_direction`), or None for the parameters' ``d0``.
+        """
         ...
 
     def step(
@@ -390,7 +402,7 @@ class DirectionEstimator:
         Args:
             d0: new initial direction, shape (3,), non-zero (normalised), or None.
         """
-        direction = self.params.d0 if d0 is None else checks.unit_vector("d0", d0)
+        direction = initial_direction(self.params.d0, d0)
         self._direction = direction  # (3,) held direction, read-only
         self._held = tuple(direction.tolist())
         self._trusted = False

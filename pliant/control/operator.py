@@ -18,8 +18,9 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.admittance import TranslationalAdmittance, TranslationalAdmittanceParams
+from pliant.control.checks import ArrayLike
 from pliant.control.estimator import DirectionSource
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
@@ -105,13 +106,21 @@ class MechanismOperator:
         """Whether the attractor is stopped (see :meth:`halt`)."""
         return self._v_d == 0.0
 
-    def reset(self) -> None:
+    def reset(self, d0: ArrayLike | None = None) -> None:
         """Restart: attractor on the hand, estimate back to d0, attractor speed v_d.
+
+        Args:
+            d0: the initial direction of this run (Sec. II-B, step 1), shape (3,), non-zero,
+                or None for the direction source's own ``d0``; only its hemisphere needs to be
+                right.
 
         The sensor bias is kept: call ``self.conditioner.tare(...)`` to capture a new one.
         """
         self.conditioner.reset()
-        self.estimator.reset()
+        if d0 is None:  # a direction source written before reset took d0 still works
+            self.estimator.reset()
+        else:
+            self.estimator.reset(d0)
         self.translation.reset()
         self.rotation.reset()
         self._v_d = self.params.v_d_m_s
@@ -124,15 +133,15 @@ class MechanismOperator:
     def step(
         self,
         dt: float,
-        wrench_sensor: np.ndarray,
-        R_world_sensor: np.ndarray,
-        v_world_hand: np.ndarray,
-        p_world_hand: np.ndarray | None = None,
+        wrench_sensor: ArrayLike,
+        R_world_sensor: ArrayLike,
+        v_world_hand: ArrayLike,
+        p_world_hand: ArrayLike | None = None,
     ) -> OperatorOutput:
-        """One control tick.
+        """One control tick from a raw F/T reading.
 
         Args:
-            dt: timestep in [s].
+            dt: timestep in [s], > 0.
             wrench_sensor: raw F/T reading (f [N], m [N·m]) in sensor coordinates, shape (6,).
             R_world_sensor: orientation of the sensor, shape (3, 3).
             v_world_hand: measured linear velocity of the grasp point, world frame, shape (3,).
@@ -141,8 +150,60 @@ class MechanismOperator:
 
         Returns:
             The desired twist and diagnostics.
+
+        Raises:
+            ParameterError: an input of the wrong shape or type (lists and tuples are taken as
+                vectors). Values are not checked: a controller's supervisor screens them
+                (:class:`~pliant.control.cartesian.CartesianController`).
         """
+        if not inputs.is_array(wrench_sensor, (6,)):
+            wrench_sensor = inputs.vector("wrench_sensor", wrench_sensor, 6, "N, N·m")
+        if not inputs.is_array(R_world_sensor, (3, 3)):
+            R_world_sensor = inputs.array("R_world_sensor", R_world_sensor, (3, 3), "rotation")
+        v_world_hand, p_world_hand = _hand(v_world_hand, p_world_hand)
         wrench = self.conditioner.step(dt, wrench_sensor, R_world_sensor)
+        return self.advance(dt, wrench, v_world_hand, p_world_hand)
+
+    def step_wrench(
+        self,
+        dt: float,
+        wrench: ArrayLike,
+        v_world_hand: ArrayLike,
+        p_world_hand: ArrayLike | None = None,
+    ) -> OperatorOutput:
+        """One control tick from an already conditioned wrench (the conditioner is not used).
+
+        Args:
+            dt: timestep in [s], > 0.
+            wrench: the wrench the environment exerts on the hand (f [N], m [N·m]), world
+                frame, moment about the grasp point, shape (6,): what
+                :class:`~pliant.control.wrench.WrenchConditioner` gives, or a robot's own
+                compensated F/T signal.
+            v_world_hand: measured linear velocity of the grasp point, world frame, shape (3,).
+            p_world_hand: measured position of the grasp point, world frame, shape (3,) [m]
+                (as in :meth:`step`).
+
+        Returns:
+            The desired twist and diagnostics.
+
+        Raises:
+            ParameterError: as :meth:`step`.
+        """
+        if not inputs.is_array(wrench, (6,)):
+            wrench = inputs.vector("wrench", wrench, 6, "N, N·m")
+        v_world_hand, p_world_hand = _hand(v_world_hand, p_world_hand)
+        return self.advance(dt, wrench, v_world_hand, p_world_hand)
+
+    def advance(
+        self,
+        dt: float,
+        wrench: np.ndarray,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None,
+    ) -> OperatorOutput:
+        """:meth:`step_wrench` without the input checks, for the controllers' 1 kHz tick:
+        float64 arrays of the shapes (6,), (3,) and (3,) or None, finite. The returned
+        ``wrench`` is the array passed in."""
         f = wrench[:3]
         estimate = self.estimator.step(dt, v_world_hand, p_world_hand, f)
         d = estimate.direction
@@ -165,3 +226,15 @@ class MechanismOperator:
             self.translation.delta_p,
             estimate.v_filtered,
         )
+
+
+def _hand(
+    v_world_hand: ArrayLike, p_world_hand: ArrayLike | None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The hand's velocity (3,) [m/s] and position (3,) [m] or None, as float64 arrays
+    (ParameterError naming the argument otherwise)."""
+    if not inputs.is_array(v_world_hand, (3,)):
+        v_world_hand = inputs.vector("v_world_hand", v_world_hand, 3, "m/s")
+    if p_world_hand is not None and not inputs.is_array(p_world_hand, (3,)):
+        p_world_hand = inputs.vector("p_world_hand", p_world_hand, 3, "m")
+    return v_world_hand, p_world_hand

@@ -39,6 +39,7 @@ from pliant.control.estimator import (
     MovingAverage,
     MovingAverageParams,
     check_source_fields,
+    initial_direction,
 )
 from pliant.errors import ParameterError
 
@@ -91,10 +92,12 @@ class FixedDirection:
     def __init__(self, params: FixedDirectionParams) -> None:
         self.params = params
         self._sma = _velocity_average(params.window_s, params.nominal_dt_s)
+        self._d0 = params.d0  # (3,) read-only, the direction of this run
 
-    def reset(self) -> None:
-        """Empty the velocity SMA (the direction never changes)."""
+    def reset(self, d0: ArrayLike | None = None) -> None:
+        """Empty the velocity SMA and hold ``d0`` (3,) (default ``params.d0``) from now on."""
         self._sma.reset()
+        self._d0 = initial_direction(self.params.d0, d0)
 
     def step(
         self,
@@ -114,7 +117,7 @@ class FixedDirection:
         Returns:
             ``d0`` (the same read-only array every tick), the velocity SMA, ``trusted`` False.
         """
-        return DirectionEstimate(self.params.d0, self._sma.step(dt, v_world_hand), False)
+        return DirectionEstimate(self._d0, self._sma.step(dt, v_world_hand), False)
 
 
 # ------------------------------------------------------------------------------------ path fit
@@ -213,8 +216,8 @@ class PathFitDirection:
         self._spacing_sq = params.point_spacing_m**2
         self.reset()
 
-    def reset(self) -> None:
-        """Forget the path and hold ``d0``."""
+    def reset(self, d0: ArrayLike | None = None) -> None:
+        """Forget the path and hold ``d0`` (3,) (default ``params.d0``)."""
         self._sma.reset()
         self._anchor: tuple[float, float, float] | None = None  # start of the piece [m]
         self._sum = [0.0, 0.0, 0.0]  # (3,) Σ positions sampled in the piece [m]
@@ -222,7 +225,7 @@ class PathFitDirection:
         self._points: deque[tuple[float, float, float]] = deque()  # path points [m]
         self._segments: deque[float] = deque()  # distances between successive points [m]
         self._length = 0.0  # Σ segments [m]
-        self._direction = self.params.d0  # (3,) read-only, the last output
+        self._direction = initial_direction(self.params.d0, d0)  # (3,) read-only, the last output
         self._held = tuple(self._direction.tolist())
         self._model: Circle | Line | None = None
         self._circle: tuple[float, ...] | None = None  # (centre, axis) of a Circle model
@@ -409,10 +412,10 @@ class ForceAdaptiveDirection:
         self._min_speed_sq = params.min_speed_m_s**2
         self.reset()
 
-    def reset(self) -> None:
-        """Back to ``d0``, the velocity SMA emptied."""
+    def reset(self, d0: ArrayLike | None = None) -> None:
+        """Back to ``d0`` (3,) (default ``params.d0``), the velocity SMA emptied."""
         self._sma.reset()
-        self._direction = self.params.d0  # (3,) read-only, the last output
+        self._direction = initial_direction(self.params.d0, d0)  # (3,) read-only, the last output
         self._held = tuple(self._direction.tolist())
         self._trusted = False
 

@@ -106,6 +106,7 @@ class SupervisorParams:
             input [rad/s; m/s for the base's x, y and a prismatic joint], > 0, or None: not
             checked. Default 10: no joint of a mobile manipulator moves that fast (the trials
             measure at most 1.9); an encoder glitch of 0.2 rad reads as 200 rad/s for a tick.
+            In the Cartesian mode it bounds each axis of the hand's velocity [m/s].
     """
 
     force_limit_n: float = 80.0
@@ -223,14 +224,21 @@ class Supervisor:
         self._state = SupervisorState(status, reason, self.path_length_m)
         return self._state
 
-    def _out_of_range(self, reading: list[float], speeds: Sequence[float] = ()) -> str:
-        """Why a raw F/T reading (6 floats) or a joint velocity reading is outside what the
-        sensors can give; "" if neither is."""
+    def _out_of_range(
+        self, reading: list[float], speeds: Sequence[float] = (), hand: bool = False
+    ) -> str:
+        """Why a raw F/T reading (6 floats) or a velocity reading (of the joints, or of the
+        hand with ``hand``) is outside what the sensors can give; "" if neither is."""
         speed = max(map(abs, speeds), default=0.0)
         if speed > self._joint_speed:
-            joint = next(i for i, value in enumerate(speeds) if abs(value) == speed)
+            index = next(i for i, value in enumerate(speeds) if abs(value) == speed)
+            if hand:
+                return (
+                    f"hand velocity reading {speed:.3g} m/s on axis {index}, beyond "
+                    f"±{self._joint_speed:g} m/s: a fault of the robot's state estimate"
+                )
             return (
-                f"joint velocity reading {speed:.3g} on joint {joint}, beyond "
+                f"joint velocity reading {speed:.3g} on joint {index}, beyond "
                 f"±{self._joint_speed:g} (rad/s or m/s): an encoder fault"
             )
         force = max(map(abs, reading[:3]))
@@ -255,6 +263,7 @@ class Supervisor:
         q: np.ndarray,
         qdot: np.ndarray,
         tau_ff: np.ndarray,
+        hand: bool = False,
     ) -> SupervisorState:
         """First check of a tick, before any input reaches a filter: invalid and stale inputs.
 
@@ -266,9 +275,12 @@ class Supervisor:
             input_age_s: age of the oldest input used this tick [s]; valid ≥ 0.
             wrench_sensor: the raw F/T reading, sensor frame, shape (6,) [N, N·m]: checked
                 for range, jumps and repetition.
-            q: measured joint positions, shape (n,) [m, rad].
+            q: measured joint positions, shape (n,) [m, rad] (checked to be finite).
             qdot: measured joint velocities, shape (n,) [m/s, rad/s]: checked for range.
-            tau_ff: the feed-forward torques, shape (n_arm,) [N·m].
+            tau_ff: the feed-forward torques, shape (n_arm,) [N·m] (checked to be finite).
+            hand: the Cartesian mode (:class:`~pliant.control.cartesian.CartesianController`):
+                ``q`` and ``tau_ff`` hold the hand's pose, ``qdot`` its linear velocity
+                [m/s], checked against ``joint_speed_range`` and so named in the reason.
         """
         status = self._state.status
         if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
@@ -303,7 +315,7 @@ class Supervisor:
             and -mr <= my <= mr
             and -mr <= mz <= mr
         ):
-            return self._stop(Status.INVALID_INPUT, self._out_of_range(reading, speeds))
+            return self._stop(Status.INVALID_INPUT, self._out_of_range(reading, speeds, hand))
         last = self._last_reading
         self._last_reading = reading
         if last is not None:

@@ -198,6 +198,18 @@ def test_controller_rejects_kinematics_of_another_size():
 # --- reset and tare -------------------------------------------------------------------------
 
 
+def test_reset_takes_this_runs_d0():
+    """Issue 12, friction 2: d0 per run at reset, not frozen into the parameters."""
+    ctrl = WholeBodyController(PARAMS, ROBOT)
+    R = ROBOT.evaluate(Q0).R_world_hand
+    for d0 in ([0.0, 0.0, 1.0], [1.0, 1.0, 0.0]):
+        ctrl.reset(Q0, reading(R, tool=PARAMS.operator.conditioning), d0=d0)
+        out = still_step(ctrl)
+        np.testing.assert_allclose(out.operator.direction, np.array(d0) / np.linalg.norm(d0))
+    with pytest.raises(ParameterError, match="d0"):
+        ctrl.reset(Q0, reading(R, tool=PARAMS.operator.conditioning), d0=[0.0, 0.0, 0.0])
+
+
 def test_reset_tares_the_sensor_and_the_first_tick_follows_the_attractor():
     ctrl = started(make_params(conditioning=EXACT_TOOL))  # no deadband: the tare shows exactly
     out = still_step(ctrl)

@@ -10,6 +10,7 @@ from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.operator import MechanismOperator, OperatorParams
 from pliant.control.wrench import WrenchConditioningParams
+from pliant.errors import ParameterError
 from tests.control.toy_drawer import run_toy_drawer
 
 AXIS = np.array([-1.0, 0.0, 0.0])  # the drawer opens towards the robot
@@ -132,7 +133,7 @@ class _TowardsAxis:
     def __init__(self, axis: np.ndarray) -> None:
         self._axis = axis
 
-    def reset(self) -> None:
+    def reset(self, d0=None) -> None:
         pass
 
     def step(self, dt, v_world_hand, p_world_hand=None, f_world=None):
@@ -158,3 +159,34 @@ def test_a_direction_source_of_ones_own_drives_the_operator_through_the_public_p
     out = op.step(1e-3, np.zeros(6), np.eye(3), np.zeros(3))
     np.testing.assert_allclose(out.twist[:3], 0.03 * AXIS)
     assert out.direction_trusted
+
+
+def test_lists_are_vectors_and_wrong_shapes_name_the_argument():
+    """Issue 12, friction 8: a list passed to step() is a vector, not an AttributeError."""
+    a, b = make_operator(project=True), make_operator(project=True)
+    for _ in range(20):
+        x = a.step(1e-3, np.ones(6), np.eye(3), np.array([0.01, 0.0, 0.0]), np.zeros(3))
+        y = b.step(1e-3, [1] * 6, np.eye(3).tolist(), (0.01, 0, 0), [0, 0, 0])
+        np.testing.assert_array_equal(x.twist, y.twist)
+    z = b.step_wrench(1e-3, [0.0] * 6, [0.0, 0.0, 0.0])
+    assert np.isfinite(z.twist).all()
+    for call, match in (
+        (lambda: a.step(1e-3, np.ones(5), np.eye(3), np.zeros(3)), r"wrench_sensor .* \(6,\)"),
+        (lambda: a.step(1e-3, np.ones(6), np.eye(3).ravel(), np.zeros(3)), "R_world_sensor"),
+        (lambda: a.step(1e-3, np.ones(6), np.eye(3), [[0.0, 0.0, 0.0]]), "v_world_hand"),
+        (lambda: a.step(1e-3, np.ones(6), np.eye(3), np.zeros(3), "here"), "p_world_hand"),
+        (lambda: a.step_wrench(1e-3, np.ones((6, 1)), np.zeros(3)), r"wrench .* \(6,\)"),
+    ):
+        with pytest.raises(ParameterError, match=match):
+            call()
+
+
+def test_a_conditioned_wrench_skips_the_conditioner():
+    """Issue 12, friction 1: step_wrench takes the world wrench at the grasp point as it is."""
+    tool = WrenchConditioningParams(tool_mass_kg=1.0, cutoff_hz=None)
+    raw, world = make_operator(True, conditioning=tool), make_operator(True, conditioning=tool)
+    reading = np.array([2.0, 1.0, -9.81 + 3.0, 0.1, 0.0, 0.0])  # the tool weighs 9.81 N
+    out = raw.step(1e-3, reading, np.eye(3), np.zeros(3))
+    same = world.step_wrench(1e-3, out.wrench.copy(), np.zeros(3))
+    np.testing.assert_array_equal(out.twist, same.twist)
+    np.testing.assert_allclose(out.wrench, [2.0, 1.0, 3.0, 0.1, 0.0, 0.0], atol=1e-12)
