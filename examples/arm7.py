@@ -15,8 +15,13 @@ path tangent) is read from the model only to judge the run (:class:`Judge`).
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
+import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import NamedTuple
 
 import mujoco
@@ -284,10 +289,70 @@ class Judge:
         )
 
 
-def summary(name: str, outcome: Outcome) -> str:
-    """One line of an example's output."""
-    return (
-        f"{name}: {'opened' if outcome.opened else 'NOT opened'} ({outcome.status}) in "
-        f"{outcome.time_s:.1f} s, peak |f| {outcome.peak_force_n:.1f} N, persistent f_perp "
-        f"{outcome.persistent_f_perp_n:.2f} N"
-    )
+class World:
+    """The arm and one mechanism in MuJoCo, stepped by an example at :data:`DT`; what the
+    controller may read (joints, the grasp's wrench) and the judge's ground truth.
+
+    Args:
+        urdf_path: the arm's URDF (:func:`urdf`).
+        mechanism: what it opens.
+        v_d_m_s: the attractor speed [m/s]: the run ends after twice the goal's path at it,
+            plus 10 s.
+    """
+
+    def __init__(self, urdf_path: str, mechanism: Mechanism, v_d_m_s: float) -> None:
+        self.mechanism = mechanism
+        self.model = scene(urdf_path, mechanism)
+        self.data = mujoco.MjData(self.model)
+        self.data.qpos[:7] = Q_READY
+        mujoco.mj_forward(self.model, self.data)
+        self._grasp = Grasp(self.model)
+        self._judge = Judge(mechanism)
+        self.wrench = self._grasp.apply(self.data)  # the grasp's wrench on the hand now
+        path_m = mechanism.goal * (mechanism.radius_m if mechanism.kind == "door" else 1.0)
+        self._time_limit_s = 2.0 * path_m / v_d_m_s + 10.0
+
+    @property
+    def opening(self) -> float:
+        """The mechanism's opening [m or rad] (ground truth)."""
+        return float(self.data.qpos[7])
+
+    def step(self, tau_arm: np.ndarray) -> bool:
+        """Apply the arm's joint torques (7,) [N·m] for one step; True once the mechanism is
+        open or the time is up."""
+        data = self.data
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[:7] = tau_arm
+        self.wrench = self._grasp.apply(data)
+        mujoco.mj_step(self.model, data)
+        self._judge.record(self.opening, self.wrench.force_n)
+        return self.opening >= self.mechanism.goal or data.time >= self._time_limit_s
+
+    def outcome(self, status: str) -> Outcome:
+        """How the run went, with the controller's last status."""
+        return self._judge.outcome(self.opening, status, float(self.data.time))
+
+
+def main(
+    argv: list[str] | None, description: str, open_mechanism: Callable[[str, Mechanism], Outcome]
+) -> int:
+    """An example's command line: open each of :data:`MECHANISMS` with ``open_mechanism(urdf
+    path, mechanism)``, print a line each (or one JSON object with ``--json``); exit 0 when
+    every one opened."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as folder:
+        path = str(Path(folder) / "arm7.urdf")
+        Path(path).write_text(urdf())
+        outcomes = {name: open_mechanism(path, m) for name, m in MECHANISMS.items()}
+    if args.json:
+        print(json.dumps({name: o._asdict() for name, o in outcomes.items()}))
+    else:
+        for name, o in outcomes.items():
+            print(
+                f"{name}: {'opened' if o.opened else 'NOT opened'} ({o.status}) in "
+                f"{o.time_s:.1f} s, peak |f| {o.peak_force_n:.1f} N, persistent f_perp "
+                f"{o.persistent_f_perp_n:.2f} N"
+            )
+    return 0 if all(o.opened for o in outcomes.values()) else 1

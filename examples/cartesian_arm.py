@@ -14,10 +14,7 @@ Run::
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
-import tempfile
 from pathlib import Path
 
 import mujoco
@@ -95,24 +92,17 @@ def _to_body(quat: np.ndarray) -> np.ndarray:
 
 
 def open_mechanism(urdf_path: str, mechanism: arm7.Mechanism) -> arm7.Outcome:
-    """One opening: reset with this trial's d0, then 1 kHz ticks until opened or stopped."""
-    model = arm7.scene(urdf_path, mechanism)
-    data = mujoco.MjData(model)
-    data.qpos[:7] = arm7.Q_READY
-    mujoco.mj_forward(model, data)
-    robot = OperationalSpaceTwist(model, data)
-    grasp = arm7.Grasp(model)
-    judge = arm7.Judge(mechanism)
+    """One opening: reset with this run's d0, then 1 kHz ticks until opened or stopped."""
+    world = arm7.World(urdf_path, mechanism, defaults.V_D_M_S)
+    robot = OperationalSpaceTwist(world.model, world.data)
     cartesian = CartesianController(
         CartesianParams(defaults.operator(defaults.estimator(D0)), defaults.SUPERVISOR)
     )
     cartesian.reset(d0=D0)  # no tare: the robot's wrench is already compensated
-    time_limit_s = 2.0 * mechanism.goal * (mechanism.radius_m if mechanism.kind == "door" else 1.0)
-    time_limit_s = time_limit_s / defaults.V_D_M_S + 10.0
     status = Status.RUNNING
-    wrench = grasp.apply(data)
-    while data.time < time_limit_s:
-        p, R, twist = robot.hand(data)
+    while True:
+        p, R, twist = robot.hand(world.data)
+        wrench = world.wrench  # the robot's compensated F/T signal: on the hand, world frame
         out = cartesian.step(
             arm7.DT,
             twist[:3],  # the hand's measured velocity
@@ -123,32 +113,12 @@ def open_mechanism(urdf_path: str, mechanism: arm7.Mechanism) -> arm7.Outcome:
         status = out.supervisor.status
         if status is not Status.RUNNING and not status.holds_compliant:
             break  # a safe stop: the twist is zero, hold still and end
-        data.qfrc_applied[:] = 0.0
-        data.qfrc_applied[:7] = robot.torques(data, out.twist, arm7.DT)
-        wrench = grasp.apply(data)
-        mujoco.mj_step(model, data)
-        opening = float(data.qpos[7])
-        judge.record(opening, wrench.force_n)
-        if opening >= mechanism.goal or status is not Status.RUNNING:
-            break  # opened, or a compliant stop (the last twist kept the hand compliant)
-    return judge.outcome(float(data.qpos[7]), status.value, float(data.time))
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as folder:
-        path = str(Path(folder) / "arm7.urdf")
-        Path(path).write_text(arm7.urdf())
-        outcomes = {name: open_mechanism(path, m) for name, m in arm7.MECHANISMS.items()}
-    if args.json:
-        print(json.dumps({name: o._asdict() for name, o in outcomes.items()}))
-    else:
-        for name, o in outcomes.items():
-            print(arm7.summary(name, o))
-    return 0 if all(o.opened for o in outcomes.values()) else 1
+        if world.step(robot.torques(world.data, out.twist, arm7.DT)):
+            break
+        if status is not Status.RUNNING:
+            break  # a compliant stop: the last twist kept the hand compliant; end the run
+    return world.outcome(status.value)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(arm7.main(None, __doc__.split("\n")[0], open_mechanism))

@@ -12,13 +12,9 @@ opened from a ``d0`` 45° off and tilted down, with the documented parameter set
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
-import tempfile
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
@@ -64,57 +60,28 @@ def controller_params() -> ControllerParams:
 def open_mechanism(urdf_path: str, mechanism: arm7.Mechanism) -> arm7.Outcome:
     """One opening: reset at the ready posture, then 1 kHz ticks until opened or stopped."""
     kinematics = PinocchioKinematics.from_urdf(urdf_path, "grasp")
-    model_pin = pin.buildModelFromUrdf(urdf_path)  # the robot's own model: gravity torques
-    data_pin = model_pin.createData()
-    model = arm7.scene(urdf_path, mechanism)
-    data = mujoco.MjData(model)
-    data.qpos[:7] = arm7.Q_READY
-    mujoco.mj_forward(model, data)
-    grasp = arm7.Grasp(model)
-    judge = arm7.Judge(mechanism)
+    model = pin.buildModelFromUrdf(urdf_path)  # the robot's own model: gravity torques
+    data = model.createData()
+    world = arm7.World(urdf_path, mechanism, defaults.V_D_M_S)
     controller = WholeBodyController(controller_params(), kinematics)
     hand = kinematics.evaluate(arm7.Q_READY)
-    wrench = grasp.apply(data)  # at rest: zero
-    controller.reset(arm7.Q_READY, arm7.sensor_reading(wrench, hand.R_world_hand), d0=D0)
-    time_limit_s = 2.0 * mechanism.goal * (mechanism.radius_m if mechanism.kind == "door" else 1.0)
-    time_limit_s = time_limit_s / defaults.V_D_M_S + 10.0
-    status = Status.RUNNING
+    # at rest, nothing but the tool: tare, and this run's d0
+    controller.reset(arm7.Q_READY, arm7.sensor_reading(world.wrench, hand.R_world_hand), d0=D0)
     noise = np.random.default_rng(0)
-    while data.time < time_limit_s:
-        q, qdot = data.qpos[:7].copy(), data.qvel[:7].copy()  # the encoders
+    status = Status.RUNNING
+    while True:
+        q, qdot = world.data.qpos[:7].copy(), world.data.qvel[:7].copy()  # the encoders
         R_world_hand = kinematics.evaluate(q).R_world_hand  # the sensor is on the hand
-        reading = arm7.sensor_reading(wrench, R_world_hand) + noise.normal(0.0, NOISE)
-        tau_gravity = pin.computeGeneralizedGravity(model_pin, data_pin, q)
+        reading = arm7.sensor_reading(world.wrench, R_world_hand) + noise.normal(0.0, NOISE)
+        tau_gravity = pin.computeGeneralizedGravity(model, data, q)
         out = controller.step(arm7.DT, q, qdot, reading, tau_gravity)
         status = out.supervisor.status
         if status is not Status.RUNNING:  # a compliant stop holds; a safe stop holds the arm
             break
-        data.qfrc_applied[:] = 0.0
-        data.qfrc_applied[:7] = out.tau_arm
-        wrench = grasp.apply(data)
-        mujoco.mj_step(model, data)
-        opening = float(data.qpos[7])
-        judge.record(opening, wrench.force_n)
-        if opening >= mechanism.goal:
+        if world.step(out.tau_arm):
             break
-    return judge.outcome(float(data.qpos[7]), status.value, float(data.time))
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as folder:
-        path = str(Path(folder) / "arm7.urdf")
-        Path(path).write_text(arm7.urdf())
-        outcomes = {name: open_mechanism(path, m) for name, m in arm7.MECHANISMS.items()}
-    if args.json:
-        print(json.dumps({name: o._asdict() for name, o in outcomes.items()}))
-    else:
-        for name, o in outcomes.items():
-            print(arm7.summary(name, o))
-    return 0 if all(o.opened for o in outcomes.values()) else 1
+    return world.outcome(status.value)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(arm7.main(None, __doc__.split("\n")[0], open_mechanism))

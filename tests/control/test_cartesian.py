@@ -37,6 +37,18 @@ def controller(
     return CartesianController(CartesianParams(defaults.operator(direction), supervisor))
 
 
+def still_inputs() -> dict[str, object]:
+    """The keyword arguments of one step with the hand still and no contact."""
+    return {
+        "dt": DT,
+        "v_world_hand": np.zeros(3),
+        "p_world_hand": np.zeros(3),
+        "R_world_hand": R,
+        "wrench_sensor": np.zeros(6),
+        "input_age_s": 0.0,
+    }
+
+
 def open_drawer(
     cartesian: CartesianController, seconds: float, world_wrench: bool, breakaway_n: float = 20.0
 ) -> tuple[list[float], list[float], list[Status]]:
@@ -171,15 +183,7 @@ def test_the_sensor_frame_is_rotated_into_the_world_through_the_hand():
 def test_invalid_inputs_stop_safely_with_a_zero_twist(name, change, reason):
     cartesian = controller()
     cartesian.reset()
-    inputs = {
-        "dt": DT,
-        "v_world_hand": np.zeros(3),
-        "p_world_hand": np.zeros(3),
-        "R_world_hand": R,
-        "wrench_sensor": np.zeros(6),
-        "input_age_s": 0.0,
-    }
-    inputs.update(change)
+    inputs = still_inputs() | change
     out = cartesian.step(**inputs)
     np.testing.assert_array_equal(out.twist, np.zeros(6))
     assert out.supervisor.status in (Status.INVALID_INPUT, Status.STALE_INPUT)
@@ -247,14 +251,7 @@ def test_lists_and_tuples_are_taken_as_vectors():
 def test_wrong_shapes_raise_parameter_error_before_any_state_changes(change, match):
     cartesian = controller()
     cartesian.reset()
-    inputs = {
-        "dt": DT,
-        "v_world_hand": np.zeros(3),
-        "p_world_hand": np.zeros(3),
-        "R_world_hand": R,
-        "wrench_sensor": np.zeros(6),
-    }
-    inputs.update(change)
+    inputs = still_inputs() | change
     with pytest.raises(ParameterError, match=match):
         cartesian.step(**inputs)
     assert cartesian.supervisor.state.status is Status.RUNNING
@@ -287,3 +284,23 @@ def test_the_whole_body_controller_is_the_cartesian_mode_plus_ik():
     assert isinstance(whole_body.cartesian, CartesianController)
     assert whole_body.operator is whole_body.cartesian.operator
     assert whole_body.supervisor is whole_body.cartesian.supervisor
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_dt_arrives_each_tick_whatever_the_nominal_period(seed):
+    """Issue 12, friction 7: nominal_dt_s sizes a buffer only; each tick's own dt (here
+    0.2–10 ms at random, against a nominal 1 ms) weights the SMA, so a steady hand velocity
+    is measured as it is and the attractor runs at v_d."""
+    rng = np.random.default_rng(seed)
+    estimator = DirectionEstimatorParams.paper(0.5, [1.0, 0.0, 0.0], nominal_dt_s=1e-3)
+    cartesian = controller(direction=estimator)
+    cartesian.reset()
+    v = np.array([0.0, 0.02, 0.0])
+    for _ in range(300):
+        dt = float(rng.uniform(2e-4, 1e-2))
+        out = cartesian.step(dt, v, np.zeros(3), R, wrench_sensor=np.zeros(6))
+        assert out.supervisor.status is Status.RUNNING
+    np.testing.assert_allclose(out.operator.v_filtered, v, atol=1e-12)
+    np.testing.assert_allclose(out.operator.direction, [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(out.twist[:3], defaults.V_D_M_S * out.operator.direction)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -128,3 +130,16 @@ def test_estimator_is_the_gated_preset_for_the_given_v_d() -> None:
         defaults.estimator([1, 0, 0], v_d_m_s=0.0)
     with pytest.raises(ParameterError, match="d0"):
         defaults.estimator([0, 0, 0])
+
+
+def test_the_defaults_import_without_a_simulator():
+    """Issue 12, friction 4: the documented numbers need neither MuJoCo nor pliant.sim."""
+    code = (
+        "import sys; sys.modules['mujoco'] = None; sys.modules['pinocchio'] = None; "
+        "from pliant.control import defaults; "
+        "assert not any(m.startswith(('mujoco', 'pliant.sim', 'pliant.experiments')) "
+        "for m in sys.modules if sys.modules[m] is not None); "
+        "print(defaults.MASS_KG)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert float(out.stdout) == defaults.MASS_KG
