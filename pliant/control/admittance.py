@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -154,7 +154,9 @@ class TranslationalAdmittance:
         Returns:
             The compliant command and the deviation state after the step.
         """
-        pdot_c, pdot_d = self.advance(dt, f_world.tolist(), direction.tolist(), v_d_m_s)
+        f = inputs.floats("f_world", f_world, 3, "N")
+        d = inputs.floats("direction", direction, 3, "")
+        pdot_c, pdot_d = self.advance(dt, f, d, v_d_m_s)
         state = self._state
         return AdmittanceOutput(
             np.array(pdot_c), np.array(pdot_d), np.array(state[:3]), np.array(state[3:])

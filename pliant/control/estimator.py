@@ -38,7 +38,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -126,10 +126,13 @@ class MovingAverage:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        values = value.tolist() if isinstance(value, np.ndarray) else value
         size = self._size
-        if len(values) != size:
-            raise ParameterError(f"value must have shape ({size},), got {len(values)} entries")
+        if isinstance(value, np.ndarray):
+            values = inputs.floats("value", value, size, "")
+        else:
+            values = value
+            if len(values) != size:
+                raise ParameterError(f"value must have shape ({size},), got {len(values)} entries")
         dts = self._dts
         cols = self._cols
         sums = self._sums
@@ -426,8 +429,9 @@ class DirectionEstimator:
 
         Args:
             dt: time since the previous measurement in [s], > 0.
-            v_world_hand: measured linear velocity ``ṗ_m`` of the hand, world frame, numpy array
-                of shape (3,) [m/s], finite.
+            v_world_hand: measured linear velocity ``ṗ_m`` of the hand, world frame, shape (3,)
+                [m/s], finite (not checked: the supervisor screens it); a list or tuple is taken
+                as a vector, another shape raises ParameterError.
             p_world_hand: hand position (3,) [m]; unused (the SMA needs only the velocity),
                 accepted so that every :class:`DirectionSource` is called alike.
             f_world: contact force on the hand (3,) [N]; unused, as ``p_world_hand``.
@@ -437,7 +441,7 @@ class DirectionEstimator:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        vx, vy, vz = v_world_hand.tolist()
+        vx, vy, vz = inputs.floats("v_world_hand", v_world_hand, 3, "m/s")
         disp = self._disp
         disp[0] += vx * dt
         disp[1] += vy * dt

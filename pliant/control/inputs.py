@@ -30,7 +30,7 @@ def array(name: str, value: object, shape: tuple[int, ...], unit: str) -> np.nda
     """
     dims = ", ".join(str(n) for n in shape) + ("," if len(shape) == 1 else "")
     kind = "a vector" if len(shape) == 1 else "an array"
-    expected = f"{name} must be {kind} of shape ({dims}) [{unit}]"
+    expected = f"{name} must be {kind} of shape ({dims})" + (f" [{unit}]" if unit else "")
     try:
         converted = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
@@ -43,6 +43,15 @@ def array(name: str, value: object, shape: tuple[int, ...], unit: str) -> np.nda
 def vector(name: str, value: object, size: int, unit: str) -> np.ndarray:
     """``value`` as a float vector of shape (size,), or ParameterError naming ``name``."""
     return array(name, value, (size,), unit)
+
+
+def floats(name: str, value: object, size: int, unit: str) -> list[float]:
+    """``value`` as ``size`` Python floats: a numpy array of shape (size,) (any real dtype) at
+    the cost of one ``tolist()``, else through :func:`vector` (ParameterError naming
+    ``name``). For the blocks that compute on Python floats."""
+    if type(value) is np.ndarray and value.shape == (size,):
+        return value.tolist()
+    return vector(name, value, size, unit).tolist()
 
 
 def scalar(name: str, value: object, unit: str) -> float:

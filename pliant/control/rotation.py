@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -83,7 +83,7 @@ class RotationalFollower:
         Returns:
             ω_d, shape (3,) [rad/s], world frame.
         """
-        return np.array(self.advance(dt, m_world.tolist()))
+        return np.array(self.advance(dt, inputs.floats("m_world", m_world, 3, "N·m")))
 
     def advance(self, dt: float, m_world: Sequence[float]) -> tuple[float, float, float]:
         """:meth:`step` on Python floats (the moment as 3 floats [N·m]): ω_d, 3 floats [rad/s]."""

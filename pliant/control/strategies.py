@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.articulation import Circle, Line, fit_path
 from pliant.control.checks import ArrayLike
 from pliant.control.estimator import (
@@ -117,7 +117,11 @@ class FixedDirection:
         Returns:
             ``d0`` (the same read-only array every tick), the velocity SMA, ``trusted`` False.
         """
-        return DirectionEstimate(self._d0, self._sma.step(dt, v_world_hand), False)
+        return DirectionEstimate(
+            self._d0,
+            self._sma.step(dt, inputs.floats("v_world_hand", v_world_hand, 3, "m/s")),
+            False,
+        )
 
 
 # ------------------------------------------------------------------------------------ path fit
@@ -262,8 +266,8 @@ class PathFitDirection:
         """
         if p_world_hand is None:
             raise ParameterError("p_world_hand is required by PathFitDirection, got None")
-        v_filtered = self._sma.step(dt, v_world_hand)
-        px, py, pz = p_world_hand.tolist()
+        v_filtered = self._sma.step(dt, inputs.floats("v_world_hand", v_world_hand, 3, "m/s"))
+        px, py, pz = inputs.floats("p_world_hand", p_world_hand, 3, "m")
         total = self._sum
         total[0] += px
         total[1] += py
@@ -441,10 +445,10 @@ class ForceAdaptiveDirection:
         """
         if f_world is None:
             raise ParameterError("f_world is required by ForceAdaptiveDirection, got None")
-        v_filtered = self._sma.step(dt, v_world_hand)
+        v_filtered = self._sma.step(dt, inputs.floats("v_world_hand", v_world_hand, 3, "m/s"))
         vx, vy, vz = v_filtered.tolist()
         if vx * vx + vy * vy + vz * vz >= self._min_speed_sq:
-            fx, fy, fz = f_world.tolist()
+            fx, fy, fz = inputs.floats("f_world", f_world, 3, "N")
             tx, ty, tz = self._held
             along = fx * tx + fy * ty + fz * tz
             nx, ny, nz = fx - along * tx, fy - along * ty, fz - along * tz

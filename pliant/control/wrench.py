@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -157,9 +157,10 @@ class WrenchConditioner:
         Args:
             dt: time since the previous reading in [s], > 0 (used by the low-pass only).
             wrench_sensor: raw reading ``(f_s, m_s)``, sensor frame, moment about the sensor
-                origin, numpy array of shape (6,) [N, N·m]. Must be finite (not checked).
-            R_world_sensor: orientation of the sensor, numpy array of shape (3, 3), a proper
-                rotation (not checked: this runs at 1 kHz).
+                origin, shape (6,) [N, N·m]. Must be finite (not checked).
+            R_world_sensor: orientation of the sensor, shape (3, 3), a proper rotation (not
+                checked: this runs at 1 kHz). Lists and tuples are taken as arrays; another
+                shape raises ParameterError naming the argument.
 
         Returns:
             ``(f, m)``: the wrench the environment exerts on the hand, world frame, moment about
@@ -167,7 +168,9 @@ class WrenchConditioner:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        fx, fy, fz, mx, my, mz = wrench_sensor.tolist()
+        fx, fy, fz, mx, my, mz = inputs.floats("wrench_sensor", wrench_sensor, 6, "N, N·m")
+        if type(R_world_sensor) is not np.ndarray or R_world_sensor.shape != (3, 3):
+            R_world_sensor = inputs.array("R_world_sensor", R_world_sensor, (3, 3), "rotation")
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_world_sensor.tolist()
         bfx, bfy, bfz, bmx, bmy, bmz = self._bias
         wx, wy, wz = self._weight_world

@@ -167,3 +167,18 @@ def test_advance_on_floats_is_step(f, d, v_d):
         assert pdot_d == tuple(out.pdot_d.tolist())
         assert float_form.delta_p.tolist() == out.delta_p.tolist()
         assert float_form.delta_pdot.tolist() == out.delta_pdot.tolist()
+
+
+def test_step_takes_lists_and_names_a_wrong_shape():
+    from pliant.errors import ParameterError
+
+    a = TranslationalAdmittance(TranslationalAdmittanceParams())
+    b = TranslationalAdmittance(TranslationalAdmittanceParams())
+    for _ in range(10):
+        x = a.step(1e-3, np.array([1.0, 2.0, 0.0]), np.array([1.0, 0.0, 0.0]), 0.03)
+        y = b.step(1e-3, [1, 2, 0], (1, 0, 0), 0.03)
+        np.testing.assert_array_equal(x.pdot_c, y.pdot_c)
+    with pytest.raises(ParameterError, match="f_world"):
+        a.step(1e-3, np.zeros((3, 1)), np.array([1.0, 0.0, 0.0]), 0.03)
+    with pytest.raises(ParameterError, match="direction"):
+        a.step(1e-3, np.zeros(3), [1.0, 0.0], 0.03)

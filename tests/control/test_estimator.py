@@ -481,3 +481,25 @@ def test_the_gated_preset_takes_v_d_and_the_paper_preset_the_control_period(v_d)
     )
     with pytest.raises(ParameterError, match="v_d_m_s"):
         DirectionEstimatorParams.gated(0.5, (1.0, 0.0, 0.0), 0.0)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        DirectionEstimatorParams(0.3, (1.0, 0.0, 0.0)),
+        DirectionEstimatorParams.paper(0.3, (1.0, 0.0, 0.0)),
+    ],
+)
+def test_list_velocities_are_vectors_and_other_shapes_name_the_argument(params):
+    """Issue 12, item 3 (friction 8): lists are vectors; never an AttributeError."""
+    a, b = DirectionEstimator(params), DirectionEstimator(params)
+    for k in range(200):
+        v = [0.02, 0.01 * math.sin(k / 10.0), 0.0]
+        x, y = a.step(1e-3, np.array(v)), b.step(1e-3, v)
+        np.testing.assert_array_equal(x.direction, y.direction)
+        np.testing.assert_array_equal(x.v_filtered, y.v_filtered)
+    for bad in (np.zeros((3, 1)), [0.0, 0.0], "fast"):
+        with pytest.raises(ParameterError, match="v_world_hand"):
+            a.step(1e-3, bad)
+    with pytest.raises(ParameterError, match=r"value must be a vector of shape \(2,\)"):
+        MovingAverage(MovingAverageParams(0.1, size=2)).step(1e-3, np.zeros((2, 1)))

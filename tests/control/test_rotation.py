@@ -51,3 +51,16 @@ def test_advance_on_floats_is_step():
     array_form, float_form = RotationalFollower(params), RotationalFollower(params)
     for m in np.random.default_rng(0).normal(0.0, 1.0, (50, 3)):
         assert float_form.advance(1e-3, m.tolist()) == tuple(array_form.step(1e-3, m).tolist())
+
+
+def test_step_takes_lists_and_names_a_wrong_shape():
+    from pliant.errors import ParameterError
+
+    a = RotationalFollower(RotationalFollowerParams())
+    b = RotationalFollower(RotationalFollowerParams())
+    for _ in range(10):
+        np.testing.assert_array_equal(
+            a.step(1e-3, np.array([0.1, -0.2, 0.3])), b.step(1e-3, [0.1, -0.2, 0.3])
+        )
+    with pytest.raises(ParameterError, match="m_world"):
+        a.step(1e-3, np.zeros(4))

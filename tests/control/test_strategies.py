@@ -347,3 +347,26 @@ def test_force_adaptive_requires_the_force() -> None:
     source = ForceAdaptiveDirectionParams(WINDOW_S, (1.0, 0.0, 0.0)).build()
     with pytest.raises(ParameterError, match="f_world"):
         source.step(DT, np.zeros(3), np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        FixedDirectionParams(0.3, (1.0, 0.0, 0.0)),
+        PathFitDirectionParams(0.3, (1.0, 0.0, 0.0)),
+        ForceAdaptiveDirectionParams(0.3, (1.0, 0.0, 0.0)),
+    ],
+    ids=["fixed", "epc", "adaptive"],
+)
+def test_lists_are_vectors_and_other_shapes_name_the_argument(params):
+    """Issue 12, item 3: every direction source takes lists as vectors (the same result as
+    arrays) and names a wrong-shaped argument, never an AttributeError."""
+    a, b = params.build(), params.build()
+    for k in range(300):
+        v, p, f = [-0.03, 0.0, 0.0], [-0.03 * k * 1e-3, 0.0, 0.0], [0.0, 1.0, 0.0]
+        x = a.step(1e-3, np.array(v), np.array(p), np.array(f))
+        y = b.step(1e-3, v, p, f)
+        np.testing.assert_array_equal(x.direction, y.direction)
+        np.testing.assert_array_equal(x.v_filtered, y.v_filtered)
+    with pytest.raises(ParameterError, match="v_world_hand"):
+        a.step(1e-3, np.zeros((3, 1)), np.zeros(3), np.zeros(3))

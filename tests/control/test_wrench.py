@@ -360,3 +360,34 @@ def test_params_are_frozen_and_read_only() -> None:
         params.tool_mass_kg = 1.0  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):
         params.tool_com_sensor_m[0] = 1.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    reading=st.lists(st.floats(-300.0, 300.0), min_size=6, max_size=6),
+    angle=st.floats(-math.pi, math.pi),
+)
+def test_lists_are_taken_as_arrays(reading, angle):
+    """Issue 12, item 3: a list reading and a nested-list rotation give the array's result."""
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    params = WrenchConditioningParams(tool_mass_kg=0.5, force_deadband_n=0.5)
+    a, b = WrenchConditioner(params), WrenchConditioner(params)
+    for _ in range(3):
+        expected = a.step(1e-3, np.array(reading), R)
+        np.testing.assert_array_equal(b.step(1e-3, list(reading), R.tolist()), expected)
+
+
+@pytest.mark.parametrize(
+    ("wrench", "R", "name"),
+    [
+        (np.zeros(5), np.eye(3), "wrench_sensor"),
+        (np.zeros((6, 1)), np.eye(3), "wrench_sensor"),
+        ("reading", np.eye(3), "wrench_sensor"),
+        (np.zeros(6), np.eye(3).ravel(), "R_world_sensor"),
+        (np.zeros(6), None, "R_world_sensor"),
+    ],
+)
+def test_wrong_shapes_name_the_argument(wrench, R, name):
+    with pytest.raises(ParameterError, match=name):
+        WrenchConditioner(WrenchConditioningParams()).step(1e-3, wrench, R)
