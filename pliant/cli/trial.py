@@ -24,6 +24,7 @@ from pliant.cli.common import (
     target_world,
     writable,
 )
+from pliant.control import defaults
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.methods import METHODS
@@ -184,13 +185,13 @@ def run(
         typer.Option(
             "--v-d", help="Attractor speed v_d [m/s].", min=V_D_RANGE_M_S[0], max=V_D_RANGE_M_S[1]
         ),
-    ] = 0.03,
+    ] = defaults.V_D_M_S,
     t_ma: Annotated[
         float,
         typer.Option(
             "--t-ma", help="SMA window T_MA [s].", min=WINDOW_RANGE_S[0], max=WINDOW_RANGE_S[1]
         ),
-    ] = 0.5,
+    ] = defaults.T_MA_S,
     seed: Annotated[int, typer.Option(help="Sensor noise seed.", min=0)] = 0,
     fixed_base: Annotated[
         bool, typer.Option("--fixed-base", help="The arm alone; the base stays put (Fig. 5).")

@@ -304,3 +304,26 @@ def test_dt_arrives_each_tick_whatever_the_nominal_period(seed):
     np.testing.assert_allclose(out.operator.v_filtered, v, atol=1e-12)
     np.testing.assert_allclose(out.operator.direction, [0.0, 1.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(out.twist[:3], defaults.V_D_M_S * out.operator.direction)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    name=st.sampled_from(["v_world_hand", "p_world_hand", "R_world_hand", "wrench_sensor"]),
+    index=st.integers(0, 8),
+    bad=st.sampled_from([math.nan, math.inf, -math.inf]),
+    ticks=st.integers(0, 30),
+)
+def test_a_non_finite_input_at_any_tick_is_a_safe_stop_never_a_nan_twist(name, index, bad, ticks):
+    """Issue 12, item 3: NaN or inf in any entry of any input stops safely: zero twist."""
+    cartesian = controller()
+    cartesian.reset()
+    for _ in range(ticks):
+        out = cartesian.step(**still_inputs())
+        assert out.supervisor.status is Status.RUNNING
+    inputs = still_inputs()
+    value = np.array(inputs[name], dtype=float)  # a copy
+    value.flat[index % value.size] = bad
+    out = cartesian.step(**(inputs | {name: value}))
+    assert out.supervisor.status is Status.INVALID_INPUT
+    assert "non-finite" in out.supervisor.reason
+    np.testing.assert_array_equal(out.twist, np.zeros(6))
