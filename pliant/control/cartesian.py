@@ -184,7 +184,8 @@ class CartesianController:
             v_world_hand: measured linear velocity of the grasp point, world frame, shape (3,)
                 [m/s] (the direction estimate is made from it, Sec. II-C).
             p_world_hand: measured position of the grasp point, world frame, shape (3,) [m].
-            R_world_hand: measured orientation of the hand, shape (3, 3); needed with
+            R_world_hand: measured orientation of the hand, shape (3, 3), a proper rotation
+                (checked finite, not orthonormal: a tick cannot afford it); needed with
                 ``wrench_sensor`` (to rotate the reading into the world), else optional.
             wrench_sensor: the raw F/T reading (f [N], m [N·m]), sensor frame, moment about
                 the sensor origin, shape (6,): conditioned by ``params.operator.conditioning``.
@@ -227,7 +228,7 @@ class CartesianController:
             rotation = _EMPTY
         else:
             if not inputs.is_array(R_world_hand, (3, 3)):
-                R_world_hand = inputs.array("R_world_hand", R_world_hand, (3, 3), "")
+                R_world_hand = inputs.array("R_world_hand", R_world_hand, (3, 3), "rotation")
             rotation = R_world_hand.reshape(9)  # a view: checked finite with the rest
         state = self.supervisor.check_inputs(
             dt, input_age_s, wrench, p_world_hand, v_world_hand, rotation, hand=True

@@ -198,15 +198,17 @@ class WholeBodyController:
             dt = inputs.scalar("dt", dt, "s")
         if type(input_age_s) is not float:
             input_age_s = inputs.scalar("input_age_s", input_age_s, "s")
-        if not inputs.is_array(q, (n,)):
+        # inputs.is_array, inline: four calls would cost a microsecond of the tick
+        f64 = inputs.FLOAT64
+        if type(q) is not np.ndarray or q.shape != (n,) or q.dtype != f64:
             q = inputs.vector("q", q, n, "m, rad")
-        if not inputs.is_array(qdot, (n,)):
+        if type(qdot) is not np.ndarray or qdot.shape != (n,) or qdot.dtype != f64:
             qdot = inputs.vector("qdot", qdot, n, "m/s, rad/s")
         wrench = wrench_sensor
-        if not inputs.is_array(wrench, (6,)):
+        if type(wrench) is not np.ndarray or wrench.shape != (6,) or wrench.dtype != f64:
             wrench = inputs.vector("wrench_sensor", wrench, 6, "N, N·m")
         n_arm = self._n_arm
-        if not inputs.is_array(tau_ff, (n_arm,)):
+        if type(tau_ff) is not np.ndarray or tau_ff.shape != (n_arm,) or tau_ff.dtype != f64:
             tau_ff = inputs.vector("tau_ff", tau_ff, n_arm, "N·m")
         if (
             not self._point_kinematics

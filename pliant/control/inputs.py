@@ -14,12 +14,13 @@ import numpy as np
 
 from pliant.errors import ParameterError
 
-_FLOAT64 = np.dtype(np.float64)
+FLOAT64 = np.dtype(np.float64)
+"""The dtype of the fast path (a module constant: ``np.dtype`` per test would cost more)."""
 
 
 def is_array(value: object, shape: tuple[int, ...]) -> bool:
     """Whether ``value`` is already a float64 numpy array of ``shape`` (the fast path)."""
-    return type(value) is np.ndarray and value.shape == shape and value.dtype == _FLOAT64
+    return type(value) is np.ndarray and value.shape == shape and value.dtype == FLOAT64
 
 
 def array(name: str, value: object, shape: tuple[int, ...], unit: str) -> np.ndarray:
