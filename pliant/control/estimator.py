@@ -441,7 +441,9 @@ class DirectionEstimator:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        vx, vy, vz = inputs.floats("v_world_hand", v_world_hand, 3, "m/s")
+        if type(v_world_hand) is not np.ndarray or v_world_hand.shape != (3,):  # the slow path
+            v_world_hand = inputs.vector("v_world_hand", v_world_hand, 3, "m/s")
+        vx, vy, vz = v_world_hand.tolist()
         disp = self._disp
         disp[0] += vx * dt
         disp[1] += vy * dt

@@ -168,7 +168,9 @@ class WrenchConditioner:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        fx, fy, fz, mx, my, mz = inputs.floats("wrench_sensor", wrench_sensor, 6, "N, N·m")
+        if type(wrench_sensor) is not np.ndarray or wrench_sensor.shape != (6,):  # slow path
+            wrench_sensor = inputs.vector("wrench_sensor", wrench_sensor, 6, "N, N·m")
+        fx, fy, fz, mx, my, mz = wrench_sensor.tolist()
         if type(R_world_sensor) is not np.ndarray or R_world_sensor.shape != (3, 3):
             R_world_sensor = inputs.array("R_world_sensor", R_world_sensor, (3, 3), "rotation")
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_world_sensor.tolist()
