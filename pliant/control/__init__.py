@@ -9,19 +9,25 @@ Blocks, in the order of the data flow (``docs/controller.md``):
 - :class:`TranslationalAdmittance` -- eq. (1)–(3): attractor ``v_d d`` → compliant velocity.
 - :class:`RotationalFollower` -- eq. (4): moment → angular velocity (zero stiffness).
 - :class:`MechanismOperator` -- the four above in one tick → desired hand twist.
+- :class:`CartesianController` -- the Cartesian mode: the operator and the supervisor, for a
+  robot that takes a hand twist (its own OSC, IK or Cartesian velocity interface).
 - :class:`WholeBodyIK` -- whole-body differential IK of base and arm (Sec. II-B, II-D), with
   :class:`CollisionAvoidanceParams` for self-collision avoidance.
 - :class:`JointPD` -- the inner joint loop (Sec. II-B).
 - :class:`Supervisor` -- limits, goal, stall, invalid or stale inputs.
 - :class:`WholeBodyController` -- the whole 1 kHz tick; kinematics injected (:class:`Kinematics`).
+- :mod:`pliant.control.defaults` -- the documented parameter set (gains, deadbands, the gated
+  estimator, the supervisor's limits, v_d and T_MA).
 """
 
+from pliant.control import defaults
 from pliant.control.admittance import (
     AdmittanceOutput,
     TranslationalAdmittance,
     TranslationalAdmittanceParams,
     project_onto,
 )
+from pliant.control.cartesian import CartesianController, CartesianOutput, CartesianParams
 from pliant.control.controller import ControllerParams, ControlOutput, WholeBodyController
 from pliant.control.estimator import (
     DirectionEstimate,
@@ -66,6 +72,9 @@ __all__ = [
     "AdmittanceOutput",
     "ArmProximity",
     "BaseProximity",
+    "CartesianController",
+    "CartesianOutput",
+    "CartesianParams",
     "CollisionAvoidanceLimit",
     "CollisionAvoidanceParams",
     "CollisionKinematics",
@@ -105,5 +114,6 @@ __all__ = [
     "WholeBodyIKParams",
     "WrenchConditioner",
     "WrenchConditioningParams",
+    "defaults",
     "project_onto",
 ]

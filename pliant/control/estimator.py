@@ -38,7 +38,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, inputs
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -126,10 +126,13 @@ class MovingAverage:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        values = value.tolist() if isinstance(value, np.ndarray) else value
         size = self._size
-        if len(values) != size:
-            raise ParameterError(f"value must have shape ({size},), got {len(values)} entries")
+        if isinstance(value, np.ndarray):
+            values = inputs.floats("value", value, size, "")
+        else:
+            values = value
+            if len(values) != size:
+                raise ParameterError(f"value must have shape ({size},), got {len(values)} entries")
         dts = self._dts
         cols = self._cols
         sums = self._sums
@@ -180,6 +183,13 @@ def check_source_fields(params: object) -> None:
     set_(params, "window_s", checks.positive("window_s", params.window_s))
     set_(params, "d0", checks.unit_vector("d0", params.d0))
     set_(params, "nominal_dt_s", checks.positive("nominal_dt_s", params.nominal_dt_s))
+
+
+def initial_direction(params_d0: np.ndarray, d0: ArrayLike | None) -> np.ndarray:
+    """The direction a source holds after ``reset(d0)``: ``d0`` as a read-only unit vector
+    (ParameterError naming it if it is not a non-zero (3,) vector), or ``params_d0`` (already
+    one) when None."""
+    return params_d0 if d0 is None else checks.unit_vector("d0", d0)
 
 
 GATED_MIN_SPEED_FRACTION = 0.4
@@ -332,8 +342,13 @@ class DirectionSource(Protocol):
     """Where the operator's motion direction ``d`` comes from: the paper's estimator
     (:class:`DirectionEstimator`) or an alternative strategy. Built by ``params.build()``."""
 
-    def reset(self) -> None:
-        """Back to the initial direction, history emptied."""
+    def reset(self, d0: ArrayLike | None = None) -> None:
+        """Back to the initial direction, history emptied.
+
+        Args:
+            d0: the initial direction of this run, shape (3,), non-zero (normalised;
+                :func:`initial_direction`), or None for the parameters' ``d0``.
+        """
         ...
 
     def step(
@@ -390,7 +405,7 @@ class DirectionEstimator:
         Args:
             d0: new initial direction, shape (3,), non-zero (normalised), or None.
         """
-        direction = self.params.d0 if d0 is None else checks.unit_vector("d0", d0)
+        direction = initial_direction(self.params.d0, d0)
         self._direction = direction  # (3,) held direction, read-only
         self._held = tuple(direction.tolist())
         self._trusted = False
@@ -414,8 +429,9 @@ class DirectionEstimator:
 
         Args:
             dt: time since the previous measurement in [s], > 0.
-            v_world_hand: measured linear velocity ``ṗ_m`` of the hand, world frame, numpy array
-                of shape (3,) [m/s], finite.
+            v_world_hand: measured linear velocity ``ṗ_m`` of the hand, world frame, shape (3,)
+                [m/s], finite (not checked: the supervisor screens it); a list or tuple is taken
+                as a vector, another shape raises ParameterError.
             p_world_hand: hand position (3,) [m]; unused (the SMA needs only the velocity),
                 accepted so that every :class:`DirectionSource` is called alike.
             f_world: contact force on the hand (3,) [N]; unused, as ``p_world_hand``.
@@ -425,6 +441,8 @@ class DirectionEstimator:
         """
         if not 0.0 < dt < math.inf:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
+        if type(v_world_hand) is not np.ndarray or v_world_hand.shape != (3,):  # the slow path
+            v_world_hand = inputs.vector("v_world_hand", v_world_hand, 3, "m/s")
         vx, vy, vz = v_world_hand.tolist()
         disp = self._disp
         disp[0] += vx * dt
