@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -81,6 +82,10 @@ from pliant.control.limits import (
 )
 from pliant.errors import ParameterError
 
+KERNELS_ENV = "PLIANT_KERNELS"
+"""The environment variable that picks the path of a :class:`WholeBodyIK` built without
+``compiled``: ``numba`` (the kernels of :mod:`pliant.control.kernels`; extra ``pliant[fast]``)
+or ``numpy`` (the default, also when unset)."""
 _UNLIMITED = 1e300  # stand-in band edge of an unlimited joint [rad or m]
 _ROW_TOLERANCE = 1e-9  # a row counts as violated beyond this [m/s]
 
@@ -96,6 +101,18 @@ def _limit_vector(name: str, value: ArrayLike, infinity: float) -> np.ndarray:
     if np.any(np.isnan(array) | (np.isinf(array) & (array != infinity))):
         raise ParameterError(f"{name} must be finite or {infinity}, got {array.tolist()}")
     return checks.frozen(array)
+
+
+def compiled_by_default() -> bool:
+    """Whether :envvar:`PLIANT_KERNELS` (:data:`KERNELS_ENV`) selects the compiled path.
+
+    Raises:
+        ParameterError: a value other than ``numba`` or ``numpy`` (or empty).
+    """
+    value = os.environ.get(KERNELS_ENV, "").strip().lower()
+    if value not in ("", "numpy", "numba"):
+        raise ParameterError(f"{KERNELS_ENV} must be numba or numpy, got {value!r}")
+    return value == "numba"
 
 
 @dataclass(frozen=True, eq=False)
@@ -248,11 +265,18 @@ class WholeBodyIK:
 
     Args:
         params: limits, weights, damping, null-space gains and the collision damper.
+        compiled: run the tick's numeric core as the numba kernels of
+            :mod:`pliant.control.kernels` (True; needs numba, extra ``pliant[fast]``) or as the
+            numpy reference (False); None: as :data:`KERNELS_ENV` says (numpy when unset).
+            Both give the same ``q̇`` to rounding (tests/control/test_kernels.py).
     """
 
-    def __init__(self, params: WholeBodyIKParams) -> None:
+    def __init__(self, params: WholeBodyIKParams, compiled: bool | None = None) -> None:
         if not isinstance(params, WholeBodyIKParams):
             raise ParameterError(f"params must be WholeBodyIKParams, got {params!r}")
+        if compiled is None:
+            compiled = compiled_by_default()
+        checks.flag("compiled", compiled)
         self.params = params
         n = params.n_joints
         lower, upper, qdot_max = params.q_lower, params.q_upper, params.qdot_max
@@ -297,6 +321,23 @@ class WholeBodyIK:
         self.obstacles = (
             None if params.obstacles is None else CollisionAvoidanceLimit(params.obstacles)
         )
+        self._kernels = None
+        if compiled:
+            try:  # imports numba: only when chosen
+                from pliant.control.kernels import CompiledTick
+            except ImportError as error:
+                raise ParameterError(
+                    f"the compiled IK needs numba ({error}): pip install 'pliant[fast]', or "
+                    f"compiled=False ({KERNELS_ENV}=numpy)"
+                ) from error
+
+            table = np.column_stack((*columns, 1.0 / qdot_max))  # (n, 10) the columns, 1/q̇_max
+            self._kernels = CompiledTick(table, self._weight_inv, self._damping, self._follow)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the tick runs the numba kernels (:mod:`pliant.control.kernels`)."""
+        return self._kernels is not None
 
     @property
     def detection_distance_m(self) -> float | None:
@@ -355,6 +396,49 @@ class WholeBodyIK:
             pushed = self.obstacles.repulsion(obstacles)
             if pushed is not None:
                 repulsion = pushed if repulsion is None else repulsion + pushed
+        free_tick = self._free_tick if self._kernels is None else self._kernels.free_tick
+        qdot_0, qdot, crossing, ratio = free_tick(kin, q, twist, dt, repulsion, base_heading_rad)
+        violated = None if rows is None else rows.G.dot(qdot) > rows.h + _ROW_TOLERANCE
+        active_rows = 0
+        if crossing or (violated is not None and violated.any()):
+            # (2, n) the q̇ that reaches q_lower / q_upper in dt
+            bounds = np.array((params.q_lower - q, params.q_upper - q)) * (1.0 / dt)
+            saturated = (qdot < bounds[0]) | (qdot > bounds[1])  # (n,)
+            qdot, active_rows = self._saturate(
+                J, twist, qdot_0, qdot, bounds, saturated, rows, violated
+            )
+            inv_max = self._qdot_max_inv_list
+            ratio = max(abs(v) * w for v, w in zip(qdot.tolist(), inv_max, strict=True))
+        else:
+            saturated = self._none_saturated
+        # Step 5: one scale for every velocity limit.
+        if params.n_base:
+            vx, vy, yaw_rate = qdot[:3].tolist()
+            ratio = max(
+                ratio,
+                math.hypot(vx, vy) / params.base_speed_max_m_s,
+                abs(yaw_rate) / params.base_yaw_rate_max_rad_s,
+            )
+        scale = 1.0
+        if ratio > 1.0:
+            scale = 1.0 / ratio
+            qdot *= scale
+        return IKSolution(qdot, scale, saturated, J.dot(qdot) - twist, active_rows)
+
+    def _free_tick(
+        self,
+        kin: HandKinematics,
+        q: np.ndarray,
+        twist: np.ndarray,
+        dt: float,
+        repulsion: np.ndarray | None,
+        heading: float | None,
+    ) -> tuple[np.ndarray, np.ndarray, bool, float]:
+        """Steps 1–3 and the step-4 check, the numpy reference of :func:`pliant.control.kernels.
+        free_tick`: ``q̇₀`` (n,), ``q̇`` (n,), whether a joint leaves its position limits within
+        ``dt``, and the step-5 ratio ``max |q̇_i| / q̇_max,i`` (of the joints before the first
+        that does).
+        """
         # Step 1 on Python floats, cheaper than a dozen numpy calls for n ≈ 10. The comparisons
         # are those of np.maximum / np.minimum (a tie gives the second operand, NaN propagates).
         q_list = q.tolist()
@@ -374,51 +458,23 @@ class WholeBodyIK:
                 v = null_max
             qdot_0_list.append(v)
         if self._follow is not None:
-            self._base_follow(kin, q_list, qdot_0_list, base_heading_rad)
+            self._base_follow(kin, q_list, qdot_0_list, heading)
         qdot_0 = np.array(qdot_0_list)  # (n,)
         if repulsion is not None:
             qdot_0 = np.clip(qdot_0 + repulsion, *self._null_clip)
-        qdot = weighted_dls(J, self._weight_inv, qdot_0, twist, self._damping)
+        qdot = weighted_dls(kin.J_world, self._weight_inv, qdot_0, twist, self._damping)
         # Step 4 check and step 5 ratio in one pass on Python floats: does any joint leave
         # [q_lower, q_upper] within dt, and max |q̇_i| / q̇_max,i.
-        qdot_list = qdot.tolist()
-        crossing = False
         ratio = -math.inf
-        limits = zip(qdot_list, q_list, self._joint_table, self._qdot_max_inv_list, strict=True)
+        limits = zip(qdot.tolist(), q_list, self._joint_table, self._qdot_max_inv_list, strict=True)
         for v, q_i, joint, inv_max in limits:
             step = v * dt
             if step < joint[0] - q_i or step > joint[1] - q_i:  # beyond q_lower − q, q_upper − q
-                crossing = True
-                break
+                return qdot_0, qdot, True, ratio
             r = abs(v) * inv_max
             if r > ratio or ratio == -math.inf:  # the first value, then max()'s rule
                 ratio = r
-        violated = None if rows is None else rows.G.dot(qdot) > rows.h + _ROW_TOLERANCE
-        active_rows = 0
-        if crossing or (violated is not None and violated.any()):
-            # (2, n) the q̇ that reaches q_lower / q_upper in dt
-            bounds = np.array((params.q_lower - q, params.q_upper - q)) * (1.0 / dt)
-            saturated = (qdot < bounds[0]) | (qdot > bounds[1])  # (n,)
-            qdot, active_rows = self._saturate(
-                J, twist, qdot_0, qdot, bounds, saturated, rows, violated
-            )
-            qdot_list = qdot.tolist()
-            ratio = max(abs(v) * w for v, w in zip(qdot_list, self._qdot_max_inv_list, strict=True))
-        else:
-            saturated = self._none_saturated
-        # Step 5: one scale for every velocity limit.
-        if params.n_base:
-            vx, vy, yaw_rate = qdot_list[:3]
-            ratio = max(
-                ratio,
-                math.hypot(vx, vy) / params.base_speed_max_m_s,
-                abs(yaw_rate) / params.base_yaw_rate_max_rad_s,
-            )
-        scale = 1.0
-        if ratio > 1.0:
-            scale = 1.0 / ratio
-            qdot *= scale
-        return IKSolution(qdot, scale, saturated, J.dot(qdot) - twist, active_rows)
+        return qdot_0, qdot, False, ratio
 
     def facing_heading_rad(self, q: np.ndarray, p_world_hand: np.ndarray) -> float | None:
         """The base yaw at which the base at ``q`` (n,) sees the hand at ``p_world_hand`` (3,)
@@ -496,6 +552,8 @@ class WholeBodyIK:
                 qdot = constrained_dls(
                     J, weight_inv, preset, twist, rows.G[active], rows.h[active], self._damping
                 )
+            elif self._kernels is not None:
+                qdot = self._kernels.weighted_dls(J, weight_inv, preset, twist)
             else:
                 qdot = weighted_dls(J, weight_inv, preset, twist, self._damping)
             new = (qdot < lower) | (qdot > upper)
