@@ -22,16 +22,21 @@ p99 ≤ 150 µs on the 2-core development machine.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import statistics
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from pliant.control.controller import WholeBodyController
+from pliant.control.ik import KERNELS_ENV
 from pliant.experiments.methods import METHODS
 from pliant.experiments.params import controller_params
 from pliant.experiments.trial import initial_direction
@@ -41,6 +46,23 @@ from pliant.sim.robot import GRASP_SITE, JOINTS, robot_model, tool_conditioning
 from pliant.sim.world import World
 
 BASELINE = Path(__file__).with_name("baseline.json")
+
+
+@contextlib.contextmanager
+def kernels_environment(compiled: bool) -> Iterator[None]:
+    """Inside the block, ``PLIANT_KERNELS`` picks the compiled IK or the numpy one: a
+    controller built there (by the caller or by ``run_trial``) takes that path."""
+    saved = os.environ.get(KERNELS_ENV)
+    os.environ[KERNELS_ENV] = "numba" if compiled else "numpy"
+    try:
+        yield
+    finally:
+        if saved is None:
+            del os.environ[KERNELS_ENV]
+        else:
+            os.environ[KERNELS_ENV] = saved
+
+
 TARGET_MEDIAN_US = 50.0
 TARGET_P99_US = 150.0
 
@@ -68,20 +90,24 @@ def reference_workload_us(repeats: int = 20000) -> float:
     return statistics.median(samples)
 
 
-def _controller(
-    world: World, v_d: float
+def gated_controller(
+    world: World, v_d: float, compiled: bool
 ) -> tuple[WholeBodyController, MujocoKinematics, np.ndarray]:
+    """The gated method's controller on ``world`` at ``v_d`` [m/s], reset, with the IK on the
+    compiled path or not (``PLIANT_KERNELS`` while it is built); its kinematics and the
+    handle's initial tangent (3,)."""
     t0 = world.truth().mechanism.t_world_handle
     d0 = initial_direction(t0, math.pi / 4, 0.0)
     params = controller_params(world.model, v_d, METHODS["gated"].direction(v_d, 0.5, d0))
     kinematics = MujocoKinematics(robot_model(), GRASP_SITE, JOINTS)
-    controller = WholeBodyController(params, kinematics)
+    with kernels_environment(compiled):
+        controller = WholeBodyController(params, kinematics)
     m = world.measure()
     controller.reset(m.q, m.wrench_sensor)
     return controller, kinematics, t0
 
 
-def tick_latencies_us(ticks: int = 20000) -> list[float]:
+def tick_latencies_us(ticks: int = 20000, compiled: bool = False) -> list[float]:
     """Latency of each of ``ticks`` ticks of the controller alone [µs].
 
     The robot tracks the commanded joint velocities exactly (no physics between ticks) and
@@ -92,7 +118,7 @@ def tick_latencies_us(ticks: int = 20000) -> list[float]:
     7-DoF PD.
     """
     world = World(drawer(breakaway_force_n=0.0))
-    controller, _, axis = _controller(world, 0.03)
+    controller, _, axis = gated_controller(world, 0.03, compiled)
     kinematics = MujocoKinematics(world.model, GRASP_SITE, JOINTS)  # the "robot"
     mass, com, _ = tool_conditioning(world.model)
     weight = mass * np.array([0.0, 0.0, -9.81])
@@ -120,7 +146,7 @@ def tick_latencies_us(ticks: int = 20000) -> list[float]:
     return samples[ticks // 10 :]  # drop the warm-up
 
 
-def in_loop_latencies_us(ticks: int = 20000) -> list[float]:
+def in_loop_latencies_us(ticks: int = 20000, compiled: bool = False) -> list[float]:
     """Latency of each tick inside a MuJoCo closed-loop trial (cupboard door) [µs].
 
     Only :meth:`WholeBodyController.step` is timed; the physics step between ticks evicts the
@@ -129,7 +155,7 @@ def in_loop_latencies_us(ticks: int = 20000) -> list[float]:
     controller's kinematics at the measured q, which the tick then finds already evaluated.
     """
     world = World(cupboard_door(), seed=1)
-    controller, kinematics, _ = _controller(world, 0.05)
+    controller, kinematics, _ = gated_controller(world, 0.05, compiled)
     dt = world.control_dt_s
     samples = []
     for _ in range(ticks):
@@ -139,6 +165,20 @@ def in_loop_latencies_us(ticks: int = 20000) -> list[float]:
         out = controller.step(dt, m.q, m.qdot, m.wrench_sensor, tau_ff)
         samples.append((time.perf_counter_ns() - start) / 1e3)
         world.step(out.tau_arm, out.qdot_base)
+    return samples[ticks // 10 :]
+
+
+def mj_step_latencies_us(ticks: int = 20000) -> list[float]:
+    """Latency of each of ``ticks`` bare ``mj_step`` calls of the cupboard-door world of
+    :func:`in_loop_latencies_us` [µs], from its start with the arm's motors holding it: the
+    physics of one tick, the yardstick of ``tick_over_mj_step``."""
+    world = World(cupboard_door(), seed=1)
+    model, data = world.model, world.data
+    samples = []
+    for _ in range(ticks):
+        start = time.perf_counter_ns()
+        mujoco.mj_step(model, data)
+        samples.append((time.perf_counter_ns() - start) / 1e3)
     return samples[ticks // 10 :]
 
 

@@ -11,6 +11,13 @@ Three figures (issue 5), all on one core of the machine it runs on:
   the drawer presets once each at v_d = 0.03 m/s, total simulated time over total wall time.
   Target: ≥ 15.
 - **trials per minute**: the same trials, one process.
+- **the compiled IK** (issue 11): the tick, its ratio to one bare ``mj_step`` of the same
+  world (``tick_over_mj_step``, target ≤ 1.5; :func:`control_step.mj_step_latencies_us`) and
+  the real-time factor with the IK on the numpy and on the numba path, and the IK alone on
+  both paths over recorded closed-loop ticks, their largest difference, and mink's
+  ``solve_ik`` over it (``mink_over_ik``, target ≥ 10; mink from the extra ``pliant[bench]``,
+  None without it): :mod:`ik_step`. The first compiled IK of a run loads its kernels from
+  numba's cache (or compiles them, once per machine), outside the timed ticks.
 
 Usage::
 
@@ -33,12 +40,14 @@ import json
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import control_step  # the sibling benchmark: tick latencies and the yardstick
+import control_step  # the sibling benchmarks: tick latencies and the yardstick, the IK alone
+import ik_step
 
 from pliant.experiments.trial import TrialSpec, run_trial
 from pliant.sim.mechanisms import PRESETS
@@ -51,12 +60,14 @@ FAIL_ABOVE = 1.5  # --check fails when a ratio is this many times the baseline's
 CHECKED = ("tick_median_over_reference", "loop_tick_over_reference")
 
 
-def closed_loop() -> dict[str, Any]:
-    """Run the benchmark trials; real-time factor, trials per minute and each trial's times."""
+def closed_loop(compiled: bool = False) -> dict[str, Any]:
+    """Run the benchmark trials with the IK on the numpy or the compiled path; real-time
+    factor, trials per minute and each trial's times."""
     trials = []
     started = time.perf_counter()
     for name in TRIAL_PRESETS:
-        result = run_trial(TrialSpec(PRESETS[name](), v_d_m_s=TRIAL_V_D_M_S))
+        with control_step.kernels_environment(compiled):
+            result = run_trial(TrialSpec(PRESETS[name](), v_d_m_s=TRIAL_V_D_M_S))
         trials.append(
             {
                 "preset": name,
@@ -75,20 +86,35 @@ def closed_loop() -> dict[str, Any]:
     }
 
 
+def _abba(
+    latencies: Callable[[int, bool], list[float]], ticks: int
+) -> tuple[list[float], list[float]]:
+    """``latencies(ticks, compiled)`` run numpy, numba, numba, numpy: the samples of each path."""
+    numpy_first = latencies(ticks, False)
+    numba = latencies(ticks, True) + latencies(ticks, True)
+    return numpy_first + latencies(ticks, False), numba
+
+
 def measure(ticks: int) -> dict[str, Any]:
     """Every figure of the table, the reference workload and the ratios to it."""
     reference_before = control_step.reference_workload_us()
-    alone = control_step.tick_latencies_us(ticks)
-    in_loop = control_step.in_loop_latencies_us(ticks)
+    # Each on the numpy and the compiled IK, in the order numpy, numba, numba, numpy, so that a
+    # change of the machine's load falls on both paths alike.
+    alone, alone_numba = _abba(control_step.tick_latencies_us, ticks // 2)
+    in_loop, in_loop_numba = _abba(control_step.in_loop_latencies_us, ticks // 2)
     loop = closed_loop()
+    loop_numba = closed_loop(compiled=True)
+    mj_step = statistics.median(control_step.mj_step_latencies_us(ticks))
+    ik = ik_step.measure(max(100, ticks // 4))
     # The yardstick before and after: the smaller is the machine's speed with least noise.
     reference = min(reference_before, control_step.reference_workload_us())
     median = statistics.median(alone)
     p99 = control_step.percentile(alone, 0.99)
+    in_loop_median = statistics.median(in_loop)
     return {
         "control_tick_median_us": median,
         "control_tick_p99_us": p99,
-        "control_tick_in_loop_median_us": statistics.median(in_loop),
+        "control_tick_in_loop_median_us": in_loop_median,
         "control_tick_in_loop_p99_us": control_step.percentile(in_loop, 0.99),
         "realtime_factor": loop["realtime_factor"],
         "trials_per_minute": loop["trials_per_minute"],
@@ -99,6 +125,15 @@ def measure(ticks: int) -> dict[str, Any]:
         "tick_median_over_reference": median / reference,
         "tick_p99_over_reference": p99 / reference,
         "loop_tick_over_reference": loop["loop_tick_wall_us"] / reference,
+        "control_tick_median_us_numba": statistics.median(alone_numba),
+        "control_tick_in_loop_median_us_numba": statistics.median(in_loop_numba),
+        "realtime_factor_numba": loop_numba["realtime_factor"],
+        "loop_tick_wall_us_numba": loop_numba["loop_tick_wall_us"],
+        "trials_numba": loop_numba["trials"],
+        "mj_step_median_us": mj_step,
+        "tick_over_mj_step_numpy": in_loop_median / mj_step,
+        "tick_over_mj_step_numba": statistics.median(in_loop_numba) / mj_step,
+        **ik,
     }
 
 
@@ -127,6 +162,26 @@ def _table(result: dict[str, Any]) -> str:
         ("tick median / ref", f"{result['tick_median_over_reference']:.2f}", ""),
         ("tick p99 / ref", f"{result['tick_p99_over_reference']:.2f}", ""),
         ("loop tick / ref", f"{result['loop_tick_over_reference']:.2f}", ""),
+        ("compiled IK (numba):", "", ""),
+        ("  control tick median", f"{result['control_tick_median_us_numba']:.1f} µs", ""),
+        ("  in the loop, median", f"{result['control_tick_in_loop_median_us_numba']:.1f} µs", ""),
+        ("  real-time factor", f"{result['realtime_factor_numba']:.2f}", ""),
+        ("mj_step median", f"{result['mj_step_median_us']:.1f} µs", ""),
+        ("tick / mj_step, numpy", f"{result['tick_over_mj_step_numpy']:.2f}", "≤ 1.5"),
+        ("tick / mj_step, numba", f"{result['tick_over_mj_step_numba']:.2f}", "≤ 1.5"),
+        ("IK median, numpy", f"{result['ik_median_us_numpy']:.2f} µs", ""),
+        ("IK median, numba", f"{result['ik_median_us_numba']:.2f} µs", ""),
+        ("IK numpy / numba", f"{result['ik_numpy_over_numba']:.2f}", ""),
+        ("IK max |Δq̇|", f"{result['ik_max_abs_difference']:.1e}", "≤ 1e-9"),
+        *(
+            ()
+            if result["mink_solve_ik_median_us"] is None
+            else (
+                ("mink solve_ik median", f"{result['mink_solve_ik_median_us']:.1f} µs", ""),
+                ("mink / IK, numpy", f"{result['mink_over_ik_numpy']:.2f}", "≥ 10"),
+                ("mink / IK, numba", f"{result['mink_over_ik_numba']:.2f}", "≥ 10"),
+            )
+        ),
     ]
     lines = [f"{'quantity':<24} {'measured':>12} {'target':>10}"]
     lines += [f"{name:<24} {value:>12} {target:>10}" for name, value, target in rows]
