@@ -1,5 +1,8 @@
 """The method of Lutscher et al. (ICRA 2010), hardware-agnostic: numpy only, no simulator.
 
+The whole-body IK's tick can run as numba kernels (:mod:`pliant.control.kernels`, extra
+``pliant[fast]``), opt-in by ``PLIANT_KERNELS=numba``; numba is imported only then.
+
 Blocks, in the order of the data flow (``docs/controller.md``):
 
 - :class:`WrenchConditioner` -- raw F/T reading → contact wrench at the grasp point (world).
