@@ -10,12 +10,13 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from pliant.control.ik import WholeBodyIK, WholeBodyIKParams
+from pliant.control.ik import KERNELS_ENV, WholeBodyIK, WholeBodyIKParams
 from pliant.control.kinematics import Distances, HandKinematics
 from pliant.experiments.families import FAMILIES
 from pliant.experiments.methods import METHODS
 from pliant.experiments.suites import draw_trial
 from pliant.experiments.trial import TrialSpec, build_world, run_trial
+from pliant.sim.mechanisms import PRESETS
 from pliant.sim.world import World
 from tests.control.test_kernels import assert_agree
 
@@ -103,3 +104,28 @@ def test_recorded_ticks_of_every_method_agree_on_both_paths(index, monkeypatch):
         params, ticks = record(fixed, build_world(fixed), monkeypatch)
         assert params.n_base == 0 and len(ticks) >= 0.9 * SIM_S / world.control_dt_s
         replay(params, ticks)
+
+
+def test_a_whole_trial_on_the_compiled_path_ends_as_on_the_numpy_path(monkeypatch):
+    """The closed loop (PLIANT_KERNELS, as a user sets it): the same outcome at the same tick,
+    and the force and travel metrics within 1e-3. Not to 1e-9: the paths differ by rounding
+    (1e-15 in q̇) and the closed loop (contact, friction, encoders quantized to 4096 counts)
+    carries the difference on (measured on the drawer: 1e-5–1e-3 relative, the final
+    direction error 0.048° against 0.043°)."""
+    spec = TrialSpec(PRESETS["drawer"](), v_d_m_s=0.03)
+    results = {}
+    for path in ("numpy", "numba"):
+        monkeypatch.setenv(KERNELS_ENV, path)
+        results[path] = run_trial(spec)
+    reference, compiled = results["numpy"], results["numba"]
+    assert compiled.outcome == reference.outcome == "opened"
+    assert compiled.time_to_open_s == reference.time_to_open_s
+    for name in ("peak_f_perp_n", "rms_f_perp_n", "peak_force_n", "base_travel_m"):
+        assert compiled.metrics[name] == pytest.approx(reference.metrics[name], rel=1e-3), name
+    assert (
+        abs(
+            compiled.metrics["final_direction_error_deg"]
+            - reference.metrics["final_direction_error_deg"]
+        )
+        < 0.05
+    )
