@@ -21,8 +21,8 @@ decomposition) stays in numpy: it runs only on ticks where a collision row is vi
 
 Every kernel is compiled on first use and cached on disk (``cache=True``, in ``__pycache__``
 beside this file, or ``NUMBA_CACHE_DIR``), so parallel workers load it rather than each
-compile. The scratch arrays are the caller's (:class:`Workspace`): a tick allocates only the
-``q̇`` it returns. Importing this module imports numba; :mod:`pliant.control.ik` imports it only
+compile. The scratch arrays are the caller's (:class:`CompiledTick`): a tick allocates only
+the ``q̇`` it returns. Importing this module imports numba; :mod:`pliant.control.ik` imports it only
 when the compiled path is selected (``PLIANT_KERNELS``, :func:`pliant.control.ik.
 compiled_by_default`).
 """
