@@ -15,9 +15,9 @@ from pliant.experiments.methods import METHODS
 from pliant.experiments.statistics import plural
 from pliant.experiments.suites import SUITES
 from pliant.experiments.trial import TrialSpec
+from pliant.sim.approaches import APPROACHES
 from pliant.sim.mechanisms import PRESETS
 from pliant.sim.render import ViewerUnavailableError, launch_viewer
-from pliant.sim.stance import APPROACHES
 
 
 def show_version_and_exit(shown: bool) -> None:

@@ -37,9 +37,10 @@ from pliant.experiments.trial import (
     TrialSpec,
     run_trial,
 )
+from pliant.sim.approaches import APPROACHES
 from pliant.sim.mechanisms import Mechanism, Prismatic
 from pliant.sim.render import RenderingUnavailableError, VideoRecorder, trial_camera
-from pliant.sim.stance import APPROACHES, PLACEMENT_OFFSET_M, PLACEMENT_YAW_RAD, Placement
+from pliant.sim.stance import PLACEMENT_OFFSET_M, PLACEMENT_YAW_RAD, Placement
 from pliant.sim.world import ENCODER_GEAR_RATIO, World
 
 VIDEO_FPS = 30

@@ -30,6 +30,7 @@ from pliant.errors import ParameterError
 from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params
 from pliant.experiments.recording import Recorder, trial_metrics
+from pliant.sim.approaches import APPROACHES
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
 from pliant.sim.mechanisms import goal as mechanism_goal
@@ -41,7 +42,7 @@ from pliant.sim.robot import (
     SELF_COLLISION_PAIRS,
     robot_model,
 )
-from pliant.sim.stance import APPROACHES, Placement
+from pliant.sim.stance import Placement
 from pliant.sim.world import ENCODER_GEAR_RATIO, Obstacle, World
 
 OUTCOMES = (
@@ -106,7 +107,7 @@ class TrialSpec:
         encoder_gear_ratio: motor turns per joint turn behind the arm's 4096-count encoders
             (1 = joint-side encoders); see :data:`pliant.sim.world.ENCODER_GEAR_RATIO`.
         approach: how the hand comes to the handle, one of
-            :data:`pliant.sim.stance.APPROACHES` or ``auto`` (the first with a valid start).
+            :data:`pliant.sim.approaches.APPROACHES` or ``auto`` (the first with a valid start).
     """
 
     mechanism: Mechanism

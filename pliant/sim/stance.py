@@ -16,9 +16,11 @@ import mujoco
 import numpy as np
 
 from pliant.control import checks
-from pliant.errors import ParameterError, PliantError
+from pliant.errors import PliantError
+from pliant.sim.approaches import APPROACHES, approach_directions, grasp_frame
 from pliant.sim.contacts import SELF_CLEARANCE_CAP_M, RobotContacts
 from pliant.sim.kinematics import MujocoKinematics
+from pliant.sim.pose_ik import pose_hand
 from pliant.sim.robot import GRASP_SITE, JOINTS, N_ARM, N_BASE, Q_READY, RobotIndices
 
 NOMINAL_REACH_M = 0.76
@@ -36,15 +38,6 @@ RESEEDS = 3
 followed to the goal from its first posture: the arm holds a handle many ways, and the first
 may start a wrist near its limit that the motion then drives onto it."""
 
-
-APPROACHES = ("front", "above", "below", "side", "oblique")
-"""The ways the hand may come to the handle, in the order ``auto`` tries them."""
-
-OBLIQUE_RAD = (math.pi / 6.0, math.pi / 3.0)
-"""The ``oblique`` approaches: the front one turned about the bar by ± these angles [rad]. An
-oven door's bar turns 80° about itself as the door falls open: grasped from the front the hand
-ends pointing up from under the leaf, near the floor; grasped from above-front it ends
-pointing forward-up."""
 
 START_CLEARANCE_M = 0.02
 """Least distance between the arm and the robot's base, column or torso at the start [m]."""
@@ -132,54 +125,6 @@ class Placement:
         object.__setattr__(self, "lateral_m", checks.real("lateral_m", self.lateral_m, -lim, lim))
         lim = PLACEMENT_YAW_RAD
         object.__setattr__(self, "yaw_rad", checks.real("yaw_rad", self.yaw_rad, -lim, lim))
-
-
-def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Rotation vector (world frame) that turns ``R`` into ``R_target`` [rad], shape (3,)."""
-    q_target, q = np.empty(4), np.empty(4)
-    mujoco.mju_mat2Quat(q_target, R_target.ravel())
-    mujoco.mju_mat2Quat(q, R.ravel())
-    local = np.empty(3)
-    mujoco.mju_subQuat(local, q_target, q)  # q * quat(local) = q_target, local in R's frame
-    return R @ local
-
-
-def approach_directions(R_handle: np.ndarray, approach: str) -> list[np.ndarray]:
-    """The grasp's approach directions (unit, world, perpendicular to the bar) for a handle.
-
-    The handle frame ``R_handle`` (3, 3) has x into the device front and z along the bar.
-    ``front``: along x; ``above`` / ``below``: world down / up, made perpendicular to the bar
-    (none for a vertical bar); ``side``: along the front, both ways (``±y``, horizontal enough
-    only); ``oblique``: x turned about the bar by ± each of :data:`OBLIQUE_RAD`, between front
-    and above or below (none for a vertical bar, as for those: a person holds a cupboard door's
-    upright bar from the front). Approaches steeper than 60° from what they name are left out.
-    """
-    x_h, y_h, bar = R_handle[:, 0], R_handle[:, 1], R_handle[:, 2]
-    if approach == "front":
-        return [x_h.copy()]
-    if approach in ("above", "below"):
-        v = np.array([0.0, 0.0, -1.0 if approach == "above" else 1.0])
-        a = v - (v @ bar) * bar
-        norm = float(np.linalg.norm(a))
-        return [a / norm] if norm >= 0.5 else []
-    if approach == "side":
-        return [sign * y_h for sign in (1.0, -1.0) if math.hypot(*y_h[:2]) >= 0.5]
-    if approach == "oblique":
-        if math.hypot(*bar[:2]) < 0.5:
-            return []
-        return [
-            math.cos(angle) * x_h + sign * math.sin(angle) * y_h
-            for angle in OBLIQUE_RAD
-            for sign in (1.0, -1.0)
-        ]
-    raise ParameterError(
-        f"approach must be one of {', '.join(APPROACHES)} or auto, got {approach!r}"
-    )
-
-
-def grasp_frame(a: np.ndarray, bar: np.ndarray) -> np.ndarray:
-    """The grasp frame (3, 3) approaching along ``a`` with its z along ``bar`` (both unit, ⟂)."""
-    return np.column_stack([a, np.cross(bar, a), bar])
 
 
 class _Candidate(NamedTuple):
@@ -528,71 +473,3 @@ def _backed_off(
             break
         q, clear = backed, backed_clear
     return q
-
-
-_POSE_DAMPING = checks.frozen(1e-4 * np.eye(6))  # λ² I of pose_hand's damped least squares
-_BASE_ZEROS = checks.frozen(np.zeros(N_BASE))  # pose_hand's pull leaves the base alone
-
-
-def pose_hand(
-    kinematics: MujocoKinematics,
-    q: np.ndarray,
-    target: tuple[np.ndarray, np.ndarray],
-    free: np.ndarray,
-    limits: tuple[np.ndarray, np.ndarray],
-    pull_to: np.ndarray | None,
-    iterations: int = 400,
-    base_line: np.ndarray | None = None,
-) -> tuple[np.ndarray, tuple[float, float]]:
-    """Damped least-squares pose IK over the ``free`` joints, arm kept inside its ranges.
-
-    Free arm joints are kept within ``limits``; joints on a bound leave the step (active set).
-    For the first half of the iterations a null-space pull moves the arm towards ``pull_to``
-    (default: the middle of its ranges); the second half converges on the pose alone.
-
-    Args:
-        kinematics: the hand of the world's model.
-        q: initial configuration (11,).
-        target: the hand pose to reach, (p (3,) [m], R (3, 3)).
-        free: (11,) bool, the joints the IK may move.
-        limits: the manipulator's (lower (8,), upper (8,)) bounds [m, rad].
-        pull_to: the manipulator posture of the null-space pull (8,), or None.
-        base_line: a horizontal unit vector (2,) along which alone the base may move (when
-            base x and y are free), or None for anywhere.
-        iterations: the IK's iterations.
-
-    Returns:
-        q (11,) and the residual (position [m], orientation [rad]).
-    """
-    p_target, R_target = target
-    lower, upper = limits
-    arm_goal = 0.5 * (lower + upper) if pull_to is None else pull_to
-    free_arm = free[N_BASE:]  # (8,) a joint that is not free is never moved, even by the clip
-    q = q.copy()
-    for iteration in range(iterations):
-        hand = kinematics.evaluate(q)
-        error = np.concatenate(
-            (p_target - hand.p_world_hand, rotation_error(R_target, hand.R_world_hand))
-        )
-        # |x| as sqrt(x·x): what np.linalg.norm computes for a vector, without its overhead
-        residual = (math.sqrt(error[:3].dot(error[:3])), math.sqrt(error[3:].dot(error[3:])))
-        if residual[0] < 1e-6 and residual[1] < 1e-5:
-            break
-        J = hand.J_world * free  # (6, 11), fixed joints zeroed
-        if base_line is not None:  # base x, y as one coordinate along the line
-            J[:, 0] = J[:, 0] * base_line[0] + J[:, 1] * base_line[1]
-            J[:, 1] = 0.0
-        qa = q[N_BASE:]
-        gradient = J.T @ error
-        J[:, N_BASE:][:, (qa <= lower + 1e-9) & (gradient[N_BASE:] < 0.0)] = 0.0
-        J[:, N_BASE:][:, (qa >= upper - 1e-9) & (gradient[N_BASE:] > 0.0)] = 0.0
-        JJt = J @ J.T + _POSE_DAMPING
-        step = J.T @ np.linalg.solve(JJt, error)
-        if iteration < iterations // 2:
-            pull = np.concatenate((_BASE_ZEROS, arm_goal - qa)) * free
-            step += 0.05 * (pull - J.T @ np.linalg.solve(JJt, J @ pull))
-        if base_line is not None:
-            step[:2] = step[0] * base_line
-        q += step
-        q[N_BASE:] = np.where(free_arm, np.clip(q[N_BASE:], lower, upper), q[N_BASE:])
-    return q, residual

@@ -173,7 +173,7 @@ class World:
         control_dt_s: the control period [s], an integer multiple of the 1 ms physics step.
         encoder_gear_ratio: motor revolutions per joint revolution behind the 4096-count
             encoders of the arm (1 = joint-side encoders), >= 1.
-        approach: how the hand comes to the handle (:data:`pliant.sim.stance.APPROACHES`,
+        approach: how the hand comes to the handle (:data:`pliant.sim.approaches.APPROACHES`,
             or ``auto``: the first that gives a valid start).
         obstacles: static boxes besides the mechanism (none by default).
 

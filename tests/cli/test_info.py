@@ -12,8 +12,8 @@ from pliant.experiments.families import FAMILIES
 from pliant.experiments.faults import FAULTS
 from pliant.experiments.methods import METHODS
 from pliant.experiments.suites import SUITES
+from pliant.sim.approaches import APPROACHES
 from pliant.sim.mechanisms import PRESETS
-from pliant.sim.stance import APPROACHES
 from tests.cli.helpers import one_line_error, runner
 
 

@@ -29,10 +29,11 @@ from pliant.experiments.trial import (
     initial_direction,
     run_trial,
 )
+from pliant.sim.approaches import APPROACHES
 from pliant.sim.mechanisms import Latch, cupboard_door, drawer, microwave_door
 from pliant.sim.mechanisms import goal as default_goal
 from pliant.sim.mechanisms.spec import DOOR_GOAL_RAD, DRAWER_GOAL_FRACTION
-from pliant.sim.stance import APPROACHES, CONSTRAINTS, Placement, PlacementError
+from pliant.sim.stance import CONSTRAINTS, Placement, PlacementError
 
 SHORT_S = 0.5  # simulated seconds of a closed-loop test trial
 METRICS = {

@@ -1,4 +1,4 @@
-"""Tests of the start pose: Placement, rotation_error, stance() and the pose IK pose_hand()."""
+"""Tests of the start pose: Placement and stance()."""
 
 import dataclasses
 import math
@@ -9,68 +9,32 @@ import numpy as np
 import pytest
 
 from pliant.errors import ParameterError, PliantError
+from pliant.sim.approaches import APPROACHES, OBLIQUE_RAD, approach_directions, grasp_frame
 from pliant.sim.contacts import RobotContacts
-from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import (
     PRESETS,
     Revolute,
-    add_mechanism,
     cupboard_door,
     drawer,
     microwave_door,
     translated,
 )
-from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices, load_robot_spec
+from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices
 from pliant.sim.stance import (
-    APPROACHES,
     BASE_FURNITURE_CLEARANCE_M,
     CONSTRAINTS,
-    OBLIQUE_RAD,
     PLACEMENT_MARGIN_RAD,
     START_CLEARANCE_M,
     Placement,
     PlacementError,
     Stance,
     _candidate,
-    approach_directions,
-    grasp_frame,
-    pose_hand,
-    rotation_error,
     stance,
 )
 from pliant.sim.world import World, standing_side
+from tests.sim.helpers import angle_between, compiled_world
 
 PLACEMENTS = [Placement(), Placement(0.1, -0.1, 0.26), Placement(-0.1, 0.1, -0.26)]
-
-
-def _skew(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def _axis_angle(axis, angle):
-    """(3, 3) rotation by ``angle`` about the unit ``axis``, by Rodrigues' formula."""
-    K = _skew(np.asarray(axis, dtype=float) / np.linalg.norm(axis))
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
-
-
-def _random_rotation(rng):
-    return _axis_angle(rng.normal(size=3), rng.uniform(0.0, math.pi))
-
-
-def _angle_between(R_a, R_b):
-    """The angle of the rotation from R_b to R_a [rad], from its matrix (no MuJoCo)."""
-    R = R_a @ R_b.T
-    sin = 0.5 * np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    cos = 0.5 * (np.trace(R) - 1.0)
-    return math.atan2(sin, cos)
-
-
-def _compiled(mech):
-    """The world's model (robot and one mechanism) and the id of its handle site."""
-    spec = load_robot_spec()
-    names = add_mechanism(spec, mech)
-    model = spec.compile()
-    return model, model.site(names.handle_site).id
 
 
 def _pose(model, q):
@@ -119,51 +83,13 @@ def test_bad_placement_fails_with_the_parameter_name():
         Placement(forward_m=1.0)
 
 
-# ---------------------------------------------------------------------------- rotation_error
-
-
-@pytest.mark.parametrize("seed", range(5))
-def test_rotation_error_is_zero_for_equal_rotations(seed):
-    R = _random_rotation(np.random.default_rng(seed))
-    np.testing.assert_allclose(rotation_error(R, R), np.zeros(3), atol=1e-12)
-
-
-@pytest.mark.parametrize("angle", [1e-4, 0.3, 1.5, 3.0])
-@pytest.mark.parametrize("seed", range(3))
-def test_rotation_error_is_the_world_rotation_vector_from_R_to_the_target(seed, angle):
-    """R_target = Rot(axis, angle) · R, the rotation about a world axis: the error is
-    angle · axis, in world coordinates (not in R's frame)."""
-    rng = np.random.default_rng(seed)
-    R = _random_rotation(rng)
-    axis = rng.normal(size=3)
-    axis /= np.linalg.norm(axis)
-    R_target = _axis_angle(axis, angle) @ R
-    np.testing.assert_allclose(rotation_error(R_target, R), angle * axis, atol=1e-9)
-
-
-def test_rotation_error_about_world_z_of_a_tilted_frame():
-    """A hand-made case: a frame tilted 90° about x, then turned 0.2 rad about world z."""
-    R = _axis_angle([1.0, 0.0, 0.0], math.pi / 2)
-    R_target = _axis_angle([0.0, 0.0, 1.0], 0.2) @ R
-    np.testing.assert_allclose(rotation_error(R_target, R), [0.0, 0.0, 0.2], atol=1e-12)
-
-
-@pytest.mark.parametrize("seed", range(5))
-def test_rotation_error_is_antisymmetric(seed):
-    rng = np.random.default_rng(seed)
-    R_a, R_b = _random_rotation(rng), _random_rotation(rng)
-    error = rotation_error(R_a, R_b)
-    assert np.linalg.norm(error) > 1e-3
-    np.testing.assert_allclose(rotation_error(R_b, R_a), -error, atol=1e-12)
-
-
 # ---------------------------------------------------------------------------- stance
 
 
 def _stance(mech, placement=None, approach="auto"):
     """stance() on the world of ``mech``, standing on its standing side; also the model, the
     handle site and the handle frame (closed)."""
-    model, handle = _compiled(mech)
+    model, handle = compiled_world(mech)
     placement = Placement() if placement is None else placement
     result = stance(model, handle, placement, standing_side(mech), approach)
     R_handle = _pose(model, result.q).site_xmat[handle].reshape(3, 3).copy()
@@ -182,7 +108,7 @@ def test_stance_puts_the_grasp_site_on_the_handle_site_inside_the_margins(preset
     grasp = model.site(GRASP_SITE).id
     position_error = np.linalg.norm(data.site_xpos[grasp] - data.site_xpos[handle])
     R_grasp = R_handle @ result.R_handle_grasp  # where the stance holds the handle
-    angle = _angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp)
+    angle = angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp)
     assert position_error < 1e-5
     assert angle < 1e-4
     np.testing.assert_allclose(
@@ -202,7 +128,7 @@ def test_stance_offsets_the_base_in_the_nominal_base_frame(preset):
     (The placed start may hold the bar with the other roll than the nominal start, when that
     scores better there: the nominal of the same grasp is the private ``_candidate``.)"""
     mech = PRESETS[preset]()
-    model, handle = _compiled(mech)
+    model, handle = compiled_world(mech)
     side = standing_side(mech)
     placement = Placement(forward_m=0.1, lateral_m=-0.05, yaw_rad=0.2)
     placed = stance(model, handle, placement, side)
@@ -223,7 +149,7 @@ def test_stance_offsets_the_base_in_the_nominal_base_frame(preset):
 
 
 def test_stance_is_deterministic():
-    model, handle = _compiled(drawer())
+    model, handle = compiled_world(drawer())
     placement = Placement(0.1, -0.1, 0.26)
     side = standing_side(drawer())
     a, b = stance(model, handle, placement, side), stance(model, handle, placement, side)
@@ -275,7 +201,7 @@ def test_each_approach_holds_the_bar_with_x_along_it_and_z_along_the_bar(mech, a
     data = _pose(model, result.q)
     grasp = model.site(GRASP_SITE).id
     np.testing.assert_allclose(data.site_xpos[grasp], data.site_xpos[handle], atol=1e-5)
-    assert _angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp) < 1e-4
+    assert angle_between(data.site_xmat[grasp].reshape(3, 3), R_grasp) < 1e-4
     mujoco.mj_forward(model, data)
     contacts = RobotContacts(model)
     assert contacts.contacts(data) == ()
@@ -374,7 +300,7 @@ def test_a_slightly_tilted_horizontal_bar_gets_the_same_grasp(make):
     for tilt in (1e-5, -1e-5):
         tilted, _, _, R_tilted = _stance(make(tilt))
         assert tilted.approach == exact.approach
-        assert _angle_between(R_tilted @ tilted.R_handle_grasp, R_world_grasp) < 1e-4
+        assert angle_between(R_tilted @ tilted.R_handle_grasp, R_world_grasp) < 1e-4
         np.testing.assert_allclose(tilted.q, exact.q, atol=1e-3)
 
 
@@ -439,7 +365,7 @@ def test_an_oblique_grasp_from_beyond_the_device_is_refused_not_stood_behind_it(
     """A lid's bar is horizontal, so its oblique approaches lean towards and away from the
     robot's side: one that comes towards the robot would stand it behind the chest, facing
     back (it once did, and was chosen). Such a start is refused as an ``approach``."""
-    model, handle = _compiled(LID)
+    model, handle = compiled_world(LID)
     side = standing_side(LID)
     data = _pose(model, np.r_[np.zeros(3), Q_READY])
     p_handle, R_handle = data.site_xpos[handle], data.site_xmat[handle].reshape(3, 3)
@@ -470,7 +396,7 @@ def test_a_sliding_lid_has_no_standing_side_but_is_held_from_above_given_one():
     assert error.value.constraint == "approach"
     with pytest.raises(PlacementError, match="approach"):
         World(lid)
-    model, handle = _compiled(lid)
+    model, handle = compiled_world(lid)
     result = stance(model, handle, Placement(), np.array([-1.0, 0.0, 0.0]))
     R_handle = _pose(model, result.q).site_xmat[handle].reshape(3, 3)
     np.testing.assert_allclose((R_handle @ result.R_handle_grasp)[:, 0], DOWN, atol=1e-9)
@@ -529,7 +455,7 @@ def test_a_horizontal_bar_on_an_upright_front_has_no_side_approach():
 
 
 def test_an_unknown_approach_is_a_parameter_error():
-    model, handle = _compiled(drawer())
+    model, handle = compiled_world(drawer())
     with pytest.raises(ParameterError, match="approach must be one of front, above, below"):
         stance(model, handle, Placement(), standing_side(drawer()), "diagonal")
 
@@ -559,94 +485,3 @@ def test_a_placement_too_far_back_is_refused_with_the_residual():
 def test_a_handle_3_m_up_is_refused_as_out_of_reach():
     error = _refusal(translated(drawer(), (0.0, 0.0, 2.25)))
     assert error.constraint == "reach"
-
-
-# ---------------------------------------------------------------------------- pose_hand
-
-
-@pytest.fixture(scope="module")
-def hand():
-    """The grasp site of the world with a drawer, its arm limits minus the stance margin."""
-    model, _ = _compiled(drawer())
-    robot = RobotIndices.from_model(model)
-    limits = (
-        robot.q_lower[3:] + PLACEMENT_MARGIN_RAD,
-        robot.q_upper[3:] - PLACEMENT_MARGIN_RAD,
-    )
-    return MujocoKinematics(model, GRASP_SITE, JOINTS), limits
-
-
-FREE_MASKS = {
-    "manipulator": [False] * 3 + [True] * 8,
-    "arm": [False] * 4 + [True] * 7,
-    "base_xy_and_manipulator": [True, True, False] + [True] * 8,
-    "base_only": [True] * 3 + [False] * 8,
-    "lift_shoulder_and_wrist": [False] * 3 + [True, True, True, False, False, False, True, True],
-    "random": list(np.random.default_rng(3).random(11) < 0.5),
-}
-
-
-@pytest.mark.parametrize("pull", [False, True])
-@pytest.mark.parametrize("mask", sorted(FREE_MASKS))
-def test_pose_hand_never_moves_joints_that_are_not_free(hand, mask, pull):
-    kinematics, limits = hand
-    free = np.array(FREE_MASKS[mask])
-    rng = np.random.default_rng(11)
-    q0 = np.r_[0.1, -0.05, 0.1, Q_READY]
-    q_goal = q0 + free * np.r_[rng.uniform(-0.1, 0.1, 4), rng.uniform(-0.3, 0.3, 7)]
-    goal = kinematics.evaluate(q_goal)
-    target = (goal.p_world_hand.copy(), goal.R_world_hand.copy())
-    q, residual = pose_hand(kinematics, q0, target, free, limits, pull_to=Q_READY if pull else None)
-    np.testing.assert_array_equal(q[~free], q0[~free])
-    assert np.abs(q[free] - q0[free]).max() > 1e-3  # the free joints did the work
-    start = kinematics.evaluate(q0)
-    assert residual[0] < 0.1 * np.linalg.norm(target[0] - start.p_world_hand)
-
-
-def test_pose_hand_reaches_a_reachable_pose_and_reports_the_residual(hand):
-    kinematics, limits = hand
-    free = np.array([False] * 3 + [True] * 8)
-    q_goal = np.r_[0.0, 0.0, 0.0, Q_READY + 0.2]
-    goal = kinematics.evaluate(q_goal)
-    target = (goal.p_world_hand.copy(), goal.R_world_hand.copy())
-    q, residual = pose_hand(kinematics, np.r_[0.0, 0.0, 0.0, Q_READY], target, free, limits, None)
-    reached = kinematics.evaluate(q)
-    assert residual[0] < 1e-6 and residual[1] < 1e-5
-    np.testing.assert_allclose(np.linalg.norm(reached.p_world_hand - target[0]), residual[0])
-    assert _angle_between(reached.R_world_hand, target[1]) == pytest.approx(residual[1], abs=1e-9)
-
-
-def test_pose_hand_does_not_clip_a_fixed_joint_outside_the_limits(hand):
-    kinematics, limits = hand
-    upper = limits[1]
-    free = np.array([False] * 3 + [True] * 8)
-    free[5] = False  # arm_2 fixed ...
-    q0 = np.r_[0.0, 0.0, 0.0, Q_READY]
-    q0[5] = upper[2] + 0.5 * PLACEMENT_MARGIN_RAD  # ... inside the margin, above `upper`
-    target_q = q0 + free * 0.1
-    goal = kinematics.evaluate(target_q)
-    q, _ = pose_hand(kinematics, q0, (goal.p_world_hand, goal.R_world_hand), free, limits, None)
-    assert q[5] == q0[5]
-
-
-@pytest.mark.parametrize("angle", [0.0, 0.7, -2.0])
-def test_pose_hand_moves_the_base_only_along_the_base_line(hand, angle):
-    """With ``base_line``, base x and y move as one coordinate along it: the hand goal 8 cm
-    ahead and 5 cm to the side is reached with the base on the line and the arm taking the rest."""
-    kinematics, limits = hand
-    line = np.array([math.cos(angle), math.sin(angle)])
-    q0 = np.r_[0.2, -0.1, 0.3, Q_READY]
-    start = kinematics.evaluate(q0)
-    R_yaw = _axis_angle([0.0, 0.0, 1.0], 0.3)
-    goal_p = start.p_world_hand + R_yaw @ [0.08, 0.05, 0.02]
-    free = np.r_[True, True, False, [True] * 8]
-    q, residual = pose_hand(
-        kinematics, q0, (goal_p, start.R_world_hand), free, limits, Q_READY, base_line=line
-    )
-    assert residual[0] < 1e-6 and residual[1] < 1e-5
-    moved = q[:2] - q0[:2]
-    assert abs(moved[0] * line[1] - moved[1] * line[0]) < 1e-12  # on the line
-    assert q[2] == q0[2]
-    free_base, _ = pose_hand(kinematics, q0, (goal_p, start.R_world_hand), free, limits, Q_READY)
-    off_line = free_base[:2] - q0[:2]
-    assert abs(off_line[0] * line[1] - off_line[1] * line[0]) > 1e-4  # without it, it leaves
