@@ -40,7 +40,8 @@ from pliant.control.estimator import (
     MovingAverage,
     MovingAverageParams,
 )
-from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
+from pliant.control.ik import IKSolution, WholeBodyIK
+from pliant.control.ik_params import WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
 from pliant.control.kinematics import (
     CollisionKinematics,

@@ -39,7 +39,8 @@ import numpy as np
 from pliant.control import inputs
 from pliant.control.cartesian import CartesianController, CartesianParams
 from pliant.control.checks import ArrayLike
-from pliant.control.ik import IKSolution, WholeBodyIK, WholeBodyIKParams
+from pliant.control.ik import IKSolution, WholeBodyIK
+from pliant.control.ik_params import WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
 from pliant.control.kinematics import CollisionKinematics, Kinematics, PointKinematics
 from pliant.control.limits import (

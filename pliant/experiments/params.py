@@ -16,7 +16,7 @@ import numpy as np
 
 from pliant.control import defaults
 from pliant.control.controller import ControllerParams
-from pliant.control.ik import WholeBodyIKParams
+from pliant.control.ik_params import WholeBodyIKParams
 from pliant.control.joint_pd import JointPDParams
 from pliant.control.limits import CollisionAvoidanceParams
 from pliant.control.operator import DirectionSourceParams
