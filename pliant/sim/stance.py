@@ -214,20 +214,15 @@ def stance(
                 tried.append(candidate)
                 if candidate.failure is None:
                     candidate = _along_the_path(model, candidate, R_handle, path, side, moving)
-                    for seed in range(1, RESEEDS + 1):
-                        if candidate.follows:
-                            break
-                        other = _candidate(
-                            model, p_handle, R_grasp, placement, side, static, seed
-                        )._replace(approach=name)
+                    seed = 0
+                    while not candidate.follows and seed < RESEEDS:
+                        seed += 1
+                        other = _candidate(model, p_handle, R_grasp, placement, side, static, seed)
                         if other.failure is None:
-                            other = _along_the_path(model, other, R_handle, path, side, moving)
-                            if (other.follows, other.waypoints, other.score) > (
-                                candidate.follows,
-                                candidate.waypoints,
-                                candidate.score,
-                            ):
-                                candidate = other
+                            other = _along_the_path(
+                                model, other._replace(approach=name), R_handle, path, side, moving
+                            )
+                            candidate = max(candidate, other, key=_followed)  # ties: the first
                     valid.append(candidate)
         if any(_comfortable(c) for c in valid):
             break  # a later approach cannot be preferred (see below)
@@ -239,6 +234,12 @@ def stance(
             "approach", f"no {approach} approach to a bar along {R_handle[:, 2].round(2)}"
         )
     raise max(tried, key=lambda c: c.score).failure
+
+
+def _followed(candidate: _Candidate) -> tuple[bool, int, float]:
+    """How far ``candidate``'s posture follows the handle: to the goal, then through how many
+    waypoints, then with what margin."""
+    return (candidate.follows, candidate.waypoints, candidate.score)
 
 
 def _comfortable(candidate: _Candidate) -> bool:
@@ -316,9 +317,7 @@ def _along_the_path(
             mujoco.mj_forward(model, data)
             if contacts.contacts(data, ignored=moving):
                 continue
-            arm = posed[N_BASE:]
-            margin = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
-            margin = min(margin, contacts.self_clearance_m(data) / SELF_CLEARANCE_CAP_M)
+            margin = _margin(posed, lower, upper, contacts.self_clearance_m(data))
             if best is None or margin > best[0]:
                 best = (margin, posed)
             if margin >= COMFORTABLE_MARGIN:
@@ -328,6 +327,15 @@ def _along_the_path(
         score = min(score, best[0])
         q = best[1]
     return candidate._replace(score=score, waypoints=len(path))
+
+
+def _margin(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, clearance_m: float) -> float:
+    """A pose's smallest margin: of its manipulator joints ``q[N_BASE:]`` from their
+    ``lower``/``upper`` (8,) limits as a share of each range, and of the arm's clearance from
+    the robot's body ``clearance_m`` as a share of :data:`SELF_CLEARANCE_CAP_M`."""
+    arm = q[N_BASE:]
+    joints = float(np.min(np.minimum(arm - lower, upper - arm) / (upper - lower)))
+    return min(joints, clearance_m / SELF_CLEARANCE_CAP_M)
 
 
 def _unreached(
@@ -386,7 +394,9 @@ def _candidate(
     if residual[0] > 1e-3:
         what = f"no stance in front of the handle at {p_handle.round(3)} reaches it"
         return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, residual[0], what))
-    q = _backed_off(model, kinematics, q, target, heading, limits, static)
+    contacts = RobotContacts(model)
+    data = mujoco.MjData(model)
+    q = _backed_off(model, kinematics, contacts, data, q, target, heading, limits, static)
     q[:2] += placement.forward_m * heading + placement.lateral_m * left
     q[2] += placement.yaw_rad
     arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
@@ -406,14 +416,11 @@ def _candidate(
             f"{PLACEMENT_ATTEMPTS} attempts"
         )
         return _Candidate(q, "", R_grasp, -math.inf, _unreached(q, limits, best[0], what))
-    margin = float(np.min(np.minimum(q[N_BASE:] - lower, upper - q[N_BASE:]) / (upper - lower)))
-    data = mujoco.MjData(model)
     data.qpos[robot.qpos_adr] = q
     mujoco.mj_forward(model, data)
-    contacts = RobotContacts(model)
     touching = contacts.contacts(data)
     clearance = contacts.self_clearance_m(data)
-    score = min(margin, clearance / SELF_CLEARANCE_CAP_M)
+    score = _margin(q, lower, upper, clearance)
     failure = None
     if touching:
         failure = PlacementError(
@@ -439,6 +446,8 @@ def _candidate(
 def _backed_off(
     model: mujoco.MjModel,
     kinematics: MujocoKinematics,
+    contacts: RobotContacts,
+    data: mujoco.MjData,
     q: np.ndarray,
     target: tuple[np.ndarray, np.ndarray],
     heading: np.ndarray,
@@ -449,9 +458,7 @@ def _backed_off(
     (2,) until its base, column and torso keep :data:`BASE_FURNITURE_CLEARANCE_M` from the
     ``static`` bodies, the lift and arm re-posed on the handle ``target`` after each step. A
     step after which the hand no longer reaches the handle, or the base is no clearer (the
-    furniture is beside or behind it), is not taken."""
-    contacts = RobotContacts(model)
-    data = mujoco.MjData(model)
+    furniture is beside or behind it), is not taken. ``data`` is scratch."""
     qpos_adr = RobotIndices.from_model(model).qpos_adr
     lift_and_arm = np.r_[[False] * N_BASE, [True] * N_ARM]
     cap = BASE_FURNITURE_CLEARANCE_M
