@@ -9,6 +9,7 @@ Blocks, in the order of the data flow (``docs/controller.md``):
 - :class:`DirectionEstimator` -- hand velocity → motion direction d (Sec. II-C, III-B).
 - :class:`FixedDirectionParams`, :class:`PathFitDirectionParams`,
   :class:`ForceAdaptiveDirectionParams` -- alternative direction sources (baselines).
+- :class:`StallProbeParams` -- sweeps a held ``d0`` round a cone while a latch holds (ours).
 - :class:`TranslationalAdmittance` -- eq. (1)–(3): attractor ``v_d d`` → compliant velocity.
 - :class:`RotationalFollower` -- eq. (4): moment → angular velocity (zero stiffness).
 - :class:`MechanismOperator` -- the four above in one tick → desired hand twist.
@@ -63,6 +64,7 @@ from pliant.control.operator import (
     OperatorOutput,
     OperatorParams,
 )
+from pliant.control.probe import StallProbe, StallProbeParams
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.strategies import (
     FixedDirectionParams,
@@ -107,6 +109,8 @@ __all__ = [
     "PointKinematics",
     "RotationalFollower",
     "RotationalFollowerParams",
+    "StallProbe",
+    "StallProbeParams",
     "Status",
     "Supervisor",
     "SupervisorParams",

@@ -21,6 +21,7 @@ from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.checks import ArrayLike
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.operator import DirectionSourceParams, OperatorParams
+from pliant.control.probe import StallProbeParams
 from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.control.wrench import WrenchConditioningParams
@@ -117,11 +118,16 @@ def estimator(
     v_d_m_s: float = V_D_M_S,
     window_s: float = T_MA_S,
     nominal_dt_s: float = 1e-3,
-) -> DirectionEstimatorParams:
+    probe: bool = True,
+) -> DirectionSourceParams:
     """The gated direction estimator (:meth:`DirectionEstimatorParams.gated`: speed gate
     0.4·v_d, 10 mm displacement gate, 1 rad/s turn limit) for the initial direction ``d0`` (3,),
-    non-zero, whose hemisphere must be right (Sec. II-B); ``v_d_m_s`` must be the operator's."""
-    return DirectionEstimatorParams.gated(window_s, d0, v_d_m_s, nominal_dt_s)
+    non-zero, whose hemisphere must be right (Sec. II-B); ``v_d_m_s`` must be the operator's.
+    With ``probe`` (``gated``, ours) it is wrapped in the stall probe
+    (:class:`~pliant.control.probe.StallProbeParams` with its defaults: from 40 N along ``d0``
+    the held direction sweeps a cone about it that opens to 45° at 70 N, one turn in 2 s)."""
+    gated = DirectionEstimatorParams.gated(window_s, d0, v_d_m_s, nominal_dt_s)
+    return StallProbeParams(gated) if probe else gated
 
 
 def operator(

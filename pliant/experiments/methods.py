@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pliant.control import defaults
 from pliant.control.estimator import GATED_MIN_SPEED_FRACTION, DirectionEstimatorParams
 from pliant.control.operator import DirectionSourceParams
 from pliant.control.strategies import (
@@ -40,7 +41,7 @@ class Method:
 
 
 def _gated(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
-    return DirectionEstimatorParams.gated(window, d0, v_d)
+    return defaults.estimator(d0, v_d, window)
 
 
 def _plain_sma(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
@@ -64,7 +65,7 @@ METHODS: dict[str, Method] = {
     for m in (
         Method(
             "gated",
-            "ours: the paper's method with a gated estimator (displacement, speed, reversal)",
+            "ours: the paper's method, gated estimator (displacement, speed, turn), stall probe",
             True,
             _gated,
         ),

@@ -20,6 +20,7 @@ from pliant.control.estimator import (
     DirectionEstimatorParams,
 )
 from pliant.control.operator import MechanismOperator, OperatorParams
+from pliant.control.probe import StallProbeParams
 from pliant.control.strategies import FixedDirectionParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.errors import ParameterError
@@ -117,7 +118,12 @@ def test_wrench_conditioning_takes_the_tool_and_keeps_the_deadbands() -> None:
 
 
 def test_estimator_is_the_gated_preset_for_the_given_v_d() -> None:
-    estimator = defaults.estimator([0.0, -1.0, -1.0], v_d_m_s=0.02, window_s=0.8)
+    probe = defaults.estimator([0.0, -1.0, -1.0], v_d_m_s=0.02, window_s=0.8)
+    assert isinstance(probe, StallProbeParams)
+    assert (probe.start_force_n, probe.full_force_n) == (40.0, 70.0)
+    assert (math.degrees(probe.cone_rad), probe.period_s) == pytest.approx((45.0, 2.0))
+    estimator = probe.inner
+    assert defaults.estimator([0.0, -1.0, -1.0], 0.02, 0.8, probe=False).window_s == 0.8
     assert estimator.window_s == 0.8
     assert estimator.min_speed_m_s == pytest.approx(GATED_MIN_SPEED_FRACTION * 0.02)
     assert estimator.min_displacement_m == GATED_MIN_DISPLACEMENT_M
@@ -125,7 +131,7 @@ def test_estimator_is_the_gated_preset_for_the_given_v_d() -> None:
     np.testing.assert_allclose(estimator.d0, [0.0, -1.0 / math.sqrt(2), -1.0 / math.sqrt(2)])
     same = DirectionEstimatorParams.gated(0.8, [0.0, -1.0, -1.0], 0.02)
     assert estimator.min_speed_m_s == same.min_speed_m_s
-    assert defaults.estimator([1, 0, 0]).window_s == defaults.T_MA_S
+    assert defaults.estimator([1, 0, 0]).inner.window_s == defaults.T_MA_S
     with pytest.raises(ParameterError, match="v_d_m_s"):
         defaults.estimator([1, 0, 0], v_d_m_s=0.0)
     with pytest.raises(ParameterError, match="d0"):

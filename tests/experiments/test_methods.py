@@ -18,6 +18,7 @@ from pliant.control.estimator import (
     PAPER_MIN_SPEED_M_S,
     DirectionEstimatorParams,
 )
+from pliant.control.probe import StallProbeParams
 from pliant.control.strategies import ForceAdaptiveDirectionParams
 from pliant.errors import ParameterError
 from pliant.experiments.methods import METHODS, Method, method
@@ -59,9 +60,9 @@ def test_the_registry_is_the_table_of_the_docs() -> None:
         plain = DirectionEstimatorParams.paper(0.5, D0)
         if source == "DirectionEstimatorParams.paper":
             assert fields(params) == fields(plain), name
-        elif source.startswith("DirectionEstimatorParams"):  # gates on
-            assert params.reject_reversal and params.min_displacement_m > 0.0, name
-            assert fields(params) != fields(plain)
+        elif source.startswith("StallProbeParams"):  # the gated estimator inside
+            assert params.inner.reject_reversal and params.inner.min_displacement_m > 0.0, name
+            assert fields(params.inner) != fields(plain)
 
 
 @pytest.mark.parametrize("name", list(METHODS))
@@ -69,8 +70,9 @@ def test_the_registry_is_the_table_of_the_docs() -> None:
 @pytest.mark.parametrize("window", [0.3, 1.0])
 def test_every_method_builds_resets_and_steps(name: str, v_d: float, window: float) -> None:
     params = method(name).direction(v_d, window, 2.0 * D0)  # d0 need not be unit
-    assert params.window_s == window
-    np.testing.assert_allclose(params.d0, D0)
+    described = getattr(params, "inner", params)  # the stall probe wraps its estimator
+    assert described.window_s == window
+    np.testing.assert_allclose(described.d0, D0)
     source = params.build()
     source.reset()
     rng = np.random.default_rng(0)
@@ -119,7 +121,9 @@ def test_the_gated_estimator_gates_speed_at_0_4_v_d_and_displacement_at_10_mm(
     v_d: float,
 ) -> None:
     assert GATED_MIN_SPEED_FRACTION == 0.4 and GATED_MIN_DISPLACEMENT_M == 0.01
-    params = method("gated").direction(v_d, 0.5, D0)
+    probe = method("gated").direction(v_d, 0.5, D0)
+    assert isinstance(probe, StallProbeParams)  # the stall probe around the gated estimator
+    params = probe.inner
     assert isinstance(params, DirectionEstimatorParams)
     assert params.min_speed_m_s == pytest.approx(0.4 * v_d)
     assert params.min_displacement_m == 0.01
@@ -139,7 +143,7 @@ def test_the_gated_estimator_holds_d0_for_the_first_10_mm() -> None:
         estimate = estimator.step(DT, v_d * ALONG)
         travelled += v_d * DT
         assert not estimate.trusted
-        np.testing.assert_array_equal(estimate.direction, params.d0)  # held exactly
+        np.testing.assert_array_equal(estimate.direction, params.inner.d0)  # held exactly
     for _ in range(10):  # 0.5 mm more
         estimate = estimator.step(DT, v_d * ALONG)
     assert estimate.trusted
@@ -165,5 +169,5 @@ def test_paper_and_no_projection_share_the_plain_estimator() -> None:
         assert fields(a) == fields(b) == fields(DirectionEstimatorParams.paper(window, D0))
         assert a.min_speed_m_s == PAPER_MIN_SPEED_M_S and a.min_displacement_m == 0.0
         assert not a.reject_reversal
-    gated = METHODS["gated"].direction(0.03, 0.5, D0)
+    gated = METHODS["gated"].direction(0.03, 0.5, D0).inner
     assert fields(gated) != fields(paper.direction(0.03, 0.5, D0))
