@@ -31,7 +31,7 @@ NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
 
 # ---------------------------------------------------------------------------- base proximity
 
-CHASSIS_HALF = (0.30, 0.22)  # the chassis' half length and width [m] (robot.xml)
+CHASSIS_FRONT = (0.20, 0.22)  # the chassis' front ahead of the base centre, half width [m]
 PLINTH_FRONT_X = 0.82  # the drawer preset's plinth: from the floor up to its carcass, front x [m]
 
 
@@ -69,7 +69,7 @@ def drawer_world():
     ("y", "yaw", "corner_y"), [(0.0, 0.0, None), (0.05, 0.3, -0.22), (-0.03, -0.3, 0.22)]
 )
 def test_base_proximity_reports_the_plinth_ahead_of_the_chassis(drawer_world, y, yaw, corner_y):
-    """The chassis' front 12 cm (straight) or less (turned: its front corner leads) before the
+    """The chassis' front 22 cm (straight) or less (turned: its front corner leads) before the
     plinth under the drawer: the nearest reading is at that distance (less the footprint
     point's radius), seen from the chassis' leading point, from the obstacle towards the robot
     along −x."""
@@ -77,7 +77,7 @@ def test_base_proximity_reports_the_plinth_ahead_of_the_chassis(drawer_world, y,
     q, proximity = _scan(world, 0.40, y, yaw)
     assert isinstance(proximity, BaseProximity)
     r = _footprint_radius(world)
-    lx, ly = CHASSIS_HALF
+    lx, ly = CHASSIS_FRONT
     lead = lx if corner_y is None else lx * math.cos(yaw) - corner_y * math.sin(yaw)
     nearest = int(np.argmin(proximity.distance_m))
     assert proximity.distance_m[nearest] == pytest.approx(
@@ -102,10 +102,10 @@ def test_base_proximity_reports_the_plinth_ahead_of_the_chassis(drawer_world, y,
 
 def test_base_proximity_is_empty_out_of_range_and_negative_in_contact(drawer_world):
     world = drawer_world
-    _, far = _scan(world, 0.40 - PROXIMITY_RANGE_M, 0.0, 0.0)  # 0.37 m off: nothing in range
+    _, far = _scan(world, 0.40 - PROXIMITY_RANGE_M, 0.0, 0.0)  # 0.47 m off: nothing in range
     assert far.distance_m.shape == (0,) and far.point_base_m.shape == (0, 2)
     assert far.direction_world.shape == (0, 2)
-    _, near = _scan(world, 0.55, 0.0, 0.0)  # 3 cm into the plinth
+    _, near = _scan(world, 0.65, 0.0, 0.0)  # 3 cm into the plinth
     assert near.distance_m.min() == pytest.approx(-0.03 - _footprint_radius(world), abs=1e-9)
     inside = near.distance_m < 0.0
     np.testing.assert_allclose(

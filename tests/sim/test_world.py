@@ -179,18 +179,19 @@ def test_a_weakened_grasp_lets_go_at_its_new_force_until_reset():
 
 
 def test_an_obstacle_is_furniture_the_base_sees_and_may_touch():
-    wall = Obstacle((-0.45, 0.0, 0.40), (0.05, 1.50, 0.40))  # 0.15 m behind the robot's back
+    wall = Obstacle((0.0, 0.45, 0.40), (0.60, 0.05, 0.40))  # 0.18 m beside the chassis' left
     plain, walled = (
         World(drawer(), noise=NO_NOISE),
         World(drawer(), noise=NO_NOISE, obstacles=[wall]),
     )
-    assert not walled.collisions()  # the stance keeps clear of it
+    np.testing.assert_allclose(walled.q_start, plain.q_start)  # beside the path: same stance
+    assert not walled.collisions()
     seen = walled.measure().base_proximity
     assert len(seen.distance_m) > len(plain.measure().base_proximity.distance_m)
-    behind = seen.direction_world[:, 0] > 0.9  # from the wall towards the robot: forward
-    assert behind.any() and seen.distance_m[behind].min() > 0.1
+    beside = seen.direction_world[:, 1] < -0.9  # from the wall towards the robot: −y
+    assert beside.any() and seen.distance_m[beside].min() > 0.1
     data = walled.data
-    data.qpos[walled.robot.qpos_adr[0]] = -0.15  # the base driven back into the wall
+    data.qpos[walled.robot.qpos_adr[1]] = 0.2  # the base driven sideways into the wall
     mujoco.mj_forward(walled.model, data)
     assert any("obstacle0" in pair for pair in walled.collisions())
 

@@ -126,22 +126,26 @@
       <joint name="base_x" class="base_slide" axis="1 0 0"/>
       <joint name="base_y" class="base_slide" axis="0 1 0"/>
       <joint name="base_yaw" class="base_hinge" axis="0 0 1"/>
-      <!-- Chassis 0.60 x 0.44 x 0.32 m (0.51 m wide over the wheels), top 0.35 m. -->
-      <inertial pos="0 0 0.19" mass="60" diaginertia="1.48 2.31 2.77"/>
-      <geom name="chassis" class="collision" type="box" size="0.3 0.22 0.16" pos="0 0 0.19"/>
-      <geom name="probe_base_0" class="probe" pos="0.3 0.22 0.19"/>
-      <geom name="probe_base_1" class="probe" pos="0.3 0 0.19"/>
-      <geom name="probe_base_2" class="probe" pos="0.3 -0.22 0.19"/>
-      <geom name="probe_base_3" class="probe" pos="0 0.22 0.19"/>
-      <geom name="probe_base_4" class="probe" pos="0 -0.22 0.19"/>
+      <!-- Chassis 0.50 x 0.44 x 0.32 m (0.51 m wide over the wheels), top 0.35 m, from 0.30 m
+           behind the base centre to 0.20 m ahead of it: the shoulder (0.18 m ahead) stands at
+           its front edge, so the arm reaches down in front of the chassis (an oven door's
+           handle 0.33 m above the floor at the end of its arc, a chest's lid over its plinth)
+           instead of over it (issue 10; the front was at 0.30 m before). -->
+      <inertial pos="-0.05 0 0.19" mass="60" diaginertia="1.48 1.76 2.22"/>
+      <geom name="chassis" class="collision" type="box" size="0.25 0.22 0.16" pos="-0.05 0 0.19"/>
+      <geom name="probe_base_0" class="probe" pos="0.2 0.22 0.19"/>
+      <geom name="probe_base_1" class="probe" pos="0.2 0 0.19"/>
+      <geom name="probe_base_2" class="probe" pos="0.2 -0.22 0.19"/>
+      <geom name="probe_base_3" class="probe" pos="-0.05 0.22 0.19"/>
+      <geom name="probe_base_4" class="probe" pos="-0.05 -0.22 0.19"/>
       <geom name="probe_base_5" class="probe" pos="-0.3 0.22 0.19"/>
       <geom name="probe_base_6" class="probe" pos="-0.3 0 0.19"/>
       <geom name="probe_base_7" class="probe" pos="-0.3 -0.22 0.19"/>
-      <geom class="visual" type="box" size="0.3 0.22 0.16" pos="0 0 0.19" material="chassis"/>
-      <geom class="visual" type="cylinder" size="0.05" fromto="0.2 0.225 0.05 0.2 0.255 0.05"
+      <geom class="visual" type="box" size="0.25 0.22 0.16" pos="-0.05 0 0.19" material="chassis"/>
+      <geom class="visual" type="cylinder" size="0.05" fromto="0.13 0.225 0.05 0.13 0.255 0.05"
         material="rubber"/>
-      <geom class="visual" type="cylinder" size="0.05" fromto="0.2 -0.225 0.05 0.2 -0.255 0.05"
-        material="rubber"/>
+      <geom class="visual" type="cylinder" size="0.05"
+        fromto="0.13 -0.225 0.05 0.13 -0.255 0.05" material="rubber"/>
       <geom class="visual" type="cylinder" size="0.05" fromto="-0.2 0.225 0.05 -0.2 0.255 0.05"
         material="rubber"/>
       <geom class="visual" type="cylinder" size="0.05"
