@@ -179,9 +179,10 @@ class WholeBodyController:
             input_age_s: age of the oldest input [s], ≥ 0 (for the staleness check).
             base_proximity: obstacles near the base, from its range sensor (kept at the
                 distances of ``params.ik.obstacles``); None: none seen.
-            arm_proximity: obstacles near the arm's links (kept at the same distances; the
-                kinematics must then be :class:`~pliant.control.kinematics.PointKinematics`);
-                None: none seen.
+            arm_proximity: obstacles near the arm's links (kept at the distances of
+                ``params.ik.arm_obstacles``, or of ``params.ik.obstacles`` when that is None;
+                the kinematics must then be :class:`~pliant.control.kinematics.
+                PointKinematics`); None: none seen.
 
         Returns:
             Arm torques, base velocities and the tick's diagnostics; all finite.
@@ -233,14 +234,17 @@ class WholeBodyController:
         distances = (
             None if self._detection_m is None else self.kinematics.distances(q, self._detection_m)
         )
-        obstacles = None
+        obstacles = near_arm = None
         if self.ik.obstacles is not None:
             if nb == 3 and base_proximity is not None and len(base_proximity.distance_m):
                 obstacles = base_obstacle_distances(base_proximity, q_ref)
             if arm_proximity is not None and len(arm_proximity.distance_m):
                 near_arm = arm_obstacle_distances(arm_proximity, self.kinematics, q)
-                obstacles = merge_distances(obstacles, near_arm)
-        ik = self.ik.solve(hand, q_ref, op.twist, dt, distances, obstacles, self._base_heading_rad)
+                if self.ik.arm_obstacles is None:  # the arm at the base's distances
+                    obstacles, near_arm = merge_distances(obstacles, near_arm), None
+        ik = self.ik.solve(
+            hand, q_ref, op.twist, dt, distances, obstacles, self._base_heading_rad, near_arm
+        )
         tau = pd.step(dt, ik.qdot[nb:], q[nb:], qdot[nb:], tau_ff)
         state = self.supervisor.check_outputs(op.twist, ik.qdot, tau)
         if state.status is Status.INVALID_OUTPUT:  # nothing of this tick is sent

@@ -170,6 +170,9 @@ class WholeBodyIK:
         self.obstacles = (
             None if params.obstacles is None else CollisionAvoidanceLimit(params.obstacles)
         )
+        self.arm_obstacles = (
+            None if params.arm_obstacles is None else CollisionAvoidanceLimit(params.arm_obstacles)
+        )
         self._kernels = None
         if compiled:
             try:  # imports numba: only when chosen
@@ -202,6 +205,7 @@ class WholeBodyIK:
         distances: Distances | None = None,
         obstacles: Distances | None = None,
         base_heading_rad: float | None = None,
+        arm_obstacles: Distances | None = None,
     ) -> IKSolution:
         """Joint velocities that realise the hand ``twist`` within all limits (Sec. II-B, II-D).
 
@@ -213,12 +217,15 @@ class WholeBodyIK:
             dt: timestep in [s], > 0: the step over which ``q + q̇ dt`` must stay within limits.
             distances: the robot's collision pairs within :attr:`detection_distance_m` (needed
                 when ``params.collision`` is set; ignored otherwise).
-            obstacles: the distances of what the sensors see near the base and the arm
-                (:func:`pliant.control.limits.base_obstacle_distances`,
-                :func:`~pliant.control.limits.arm_obstacle_distances`; used when
-                ``params.obstacles`` is set; None: nothing near).
+            obstacles: the distances of what the sensors see near the base
+                (:func:`pliant.control.limits.base_obstacle_distances`; used when
+                ``params.obstacles`` is set; None: nothing near), and near the arm too when
+                ``params.arm_obstacles`` is None.
             base_heading_rad: the yaw the base follow keeps [rad] (e.g. the base's at the
                 start); None: the current yaw (the follow does not turn the base).
+            arm_obstacles: the distances of what the sensors see near the arm
+                (:func:`~pliant.control.limits.arm_obstacle_distances`), kept by
+                ``params.arm_obstacles`` (None: nothing near, or pass them in ``obstacles``).
 
         Returns:
             ``q̇`` (n,) with ``q_lower ≤ q + q̇ dt ≤ q_upper`` (when ``q`` is within limits; a
@@ -240,11 +247,12 @@ class WholeBodyIK:
             if len(distances.distance_m):  # no pair near: neither rows nor repulsion
                 rows = self.collision.constraint(distances)
                 repulsion = self.collision.repulsion(distances)
-        if self.obstacles is not None and obstacles is not None and len(obstacles.distance_m):
-            rows = merge_constraints(rows, self.obstacles.constraint(obstacles))
-            pushed = self.obstacles.repulsion(obstacles)
-            if pushed is not None:
-                repulsion = pushed if repulsion is None else repulsion + pushed
+        for limit, near in ((self.obstacles, obstacles), (self.arm_obstacles, arm_obstacles)):
+            if limit is not None and near is not None and len(near.distance_m):
+                rows = merge_constraints(rows, limit.constraint(near))
+                pushed = limit.repulsion(near)
+                if pushed is not None:
+                    repulsion = pushed if repulsion is None else repulsion + pushed
         free_tick = self._free_tick if self._kernels is None else self._kernels.free_tick
         qdot_0, qdot, crossing, ratio = free_tick(kin, q, twist, dt, repulsion, base_heading_rad)
         violated = None if rows is None else rows.G.dot(qdot) > rows.h + _ROW_TOLERANCE

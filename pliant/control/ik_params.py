@@ -67,6 +67,10 @@ class WholeBodyIKParams:
             see (:class:`pliant.control.limits.BaseProximity`, :class:`~pliant.control.limits.
             ArmProximity`, turned into distances by the caller), or None for none. Its own
             distances: a box-shaped base turning near a corner needs a wider margin than a limb.
+        arm_obstacles: a damper of its own for the arm's rows (:class:`~pliant.control.limits.
+            ArmProximity`), or None to keep the arm at the distances of ``obstacles``: a link's
+            nearest point is exact, so a limb reaching into a cupboard may pass closer to its
+            frame than a box-shaped base turning by a corner. Needs ``obstacles``.
     """
 
     q_lower: ArrayLike
@@ -87,6 +91,7 @@ class WholeBodyIKParams:
     base_follow_gain_1_s: float = 1.0
     collision: CollisionAvoidanceParams | None = None
     obstacles: CollisionAvoidanceParams | None = None
+    arm_obstacles: CollisionAvoidanceParams | None = None
     n_joints: int = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -129,12 +134,14 @@ class WholeBodyIKParams:
                     f"hand_in_base_m must be at least 0.05 m from the base centre, got "
                     f"{hand_in_base.tolist()}"
                 )
-        for name in ("collision", "obstacles"):
+        for name in ("collision", "obstacles", "arm_obstacles"):
             value = getattr(self, name)
             if value is not None and not isinstance(value, CollisionAvoidanceParams):
                 raise ParameterError(
                     f"{name} must be CollisionAvoidanceParams or None, got {value!r}"
                 )
+        if self.arm_obstacles is not None and self.obstacles is None:
+            raise ParameterError("arm_obstacles needs obstacles (the base's damper) as well")
         canonical = {
             "q_lower": lower,
             "q_upper": upper,

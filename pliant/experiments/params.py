@@ -35,6 +35,9 @@ HAND_IN_BASE_M = (0.68, 0.0)  # the hand in the base frame in Q_READY: where the
 OBSTACLE_DAMPER = CollisionAvoidanceParams(
     min_distance_m=0.04, detection_distance_m=0.12, approach_speed_m_s=0.1
 )  # the base keeps 4 cm from furniture: its box turns near corners one nearest point misses
+ARM_OBSTACLE_DAMPER = CollisionAvoidanceParams(
+    min_distance_m=0.02, detection_distance_m=0.12, approach_speed_m_s=0.1
+)  # the arm keeps 2 cm: a link's nearest point is exact (a forearm past a cupboard's frame)
 BASE_FOLLOW_GAIN_1_S = 1.0  # [1/s]: the base lags a hand moving at v_d by v_d / k_b (1–5 cm)
 
 
@@ -109,6 +112,7 @@ def controller_params(
             limit_margin_rad=_limit_margins(robot.q_lower, robot.q_upper),
             collision=CollisionAvoidanceParams(),
             obstacles=OBSTACLE_DAMPER,
+            arm_obstacles=ARM_OBSTACLE_DAMPER,
         )
     joint_pd = JointPDParams(
         p_gain=MANIPULATOR_P_GAIN,

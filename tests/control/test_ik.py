@@ -663,6 +663,30 @@ def test_a_random_row_always_holds(base, offset, twist, d):
         assert -row @ sol.qdot <= ROW_SLOPE * (d - 0.01) + 1e-9
 
 
+def test_arm_obstacles_keep_their_own_distance_and_default_to_the_bases():
+    """The same reading 1.5 cm off: inside the base damper's 4 cm it pushes the pair apart,
+    outside the arm damper's 1 cm it only slows the approach to that damper's bound."""
+    base = dataclasses.replace(ROWS_ONLY, min_distance_m=0.04, detection_distance_m=0.08)
+    q = Q_COMFORT
+    kin = ROBOT.evaluate(q)
+    reading = fake_pairs([0.015], [unit_row(0)])
+    twist = np.array([-0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+    shared = WholeBodyIK(dataclasses.replace(NULL_ONLY, obstacles=base))
+    own = WholeBodyIK(dataclasses.replace(NULL_ONLY, obstacles=base, arm_obstacles=ROWS_ONLY))
+    as_base = shared.solve(kin, q, twist, DT, obstacles=reading)
+    as_arm = own.solve(kin, q, twist, DT, arm_obstacles=reading)
+    assert as_base.active_rows == as_arm.active_rows == 1
+    base_slope = base.approach_speed_m_s / (base.detection_distance_m - base.min_distance_m)
+    assert as_base.qdot[0] == pytest.approx(base_slope * (0.04 - 0.015), abs=1e-9)  # apart
+    assert -as_arm.qdot[0] == pytest.approx(ROW_SLOPE * (0.015 - 0.01), abs=1e-9)  # slowed
+    ignored = shared.solve(kin, q, twist, DT, arm_obstacles=reading)  # no arm damper of its own
+    assert ignored.active_rows == 0
+    with pytest.raises(ParameterError, match="arm_obstacles needs obstacles"):
+        dataclasses.replace(NULL_ONLY, arm_obstacles=ROWS_ONLY)
+    with pytest.raises(ParameterError, match="arm_obstacles"):
+        dataclasses.replace(NULL_ONLY, obstacles=base, arm_obstacles=0.02)
+
+
 def test_solve_needs_the_distances_when_there_is_a_damper():
     ik = WholeBodyIK(dataclasses.replace(PARAMS, collision=COLLISION))
     with pytest.raises(ParameterError, match="distances"):
