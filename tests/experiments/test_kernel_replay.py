@@ -34,6 +34,7 @@ class Tick(NamedTuple):
     distances: Distances | None
     obstacles: Distances | None
     heading: float | None
+    arm_obstacles: Distances | None
 
 
 def _copy(distances: Distances | None) -> Distances | None:
@@ -51,7 +52,17 @@ def record(
     params: list[WholeBodyIKParams] = []
     solve = WholeBodyIK.solve
 
-    def recording(ik, kin, q, twist, dt, distances=None, obstacles=None, base_heading_rad=None):
+    def recording(
+        ik,
+        kin,
+        q,
+        twist,
+        dt,
+        distances=None,
+        obstacles=None,
+        base_heading_rad=None,
+        arm_obstacles=None,
+    ):
         params.append(ik.params)
         ticks.append(
             Tick(
@@ -62,9 +73,10 @@ def record(
                 _copy(distances),
                 _copy(obstacles),
                 base_heading_rad,
+                _copy(arm_obstacles),
             )
         )
-        return solve(ik, kin, q, twist, dt, distances, obstacles, base_heading_rad)
+        return solve(ik, kin, q, twist, dt, distances, obstacles, base_heading_rad, arm_obstacles)
 
     world.reset()
     with monkeypatch.context() as patch:
