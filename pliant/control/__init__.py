@@ -9,6 +9,8 @@ Blocks, in the order of the data flow (``docs/controller.md``):
 - :class:`DirectionEstimator` -- hand velocity → motion direction d (Sec. II-C, III-B).
 - :class:`FixedDirectionParams`, :class:`PathFitDirectionParams`,
   :class:`ForceAdaptiveDirectionParams` -- alternative direction sources (baselines).
+- :class:`ArticulationIdentifier` -- beside the controller, an observer: hand path → the
+  mechanism's type (prismatic or revolute), axis, centre and radius or line, with uncertainties.
 - :class:`TranslationalAdmittance` -- eq. (1)–(3): attractor ``v_d d`` → compliant velocity.
 - :class:`RotationalFollower` -- eq. (4): moment → angular velocity (zero stiffness).
 - :class:`MechanismOperator` -- the four above in one tick → desired hand twist.
@@ -39,6 +41,12 @@ from pliant.control.estimator import (
     DirectionSource,
     MovingAverage,
     MovingAverageParams,
+)
+from pliant.control.identification import (
+    ArticulationEstimate,
+    ArticulationIdentifier,
+    ArticulationIdentifierParams,
+    ArticulationType,
 )
 from pliant.control.ik import IKSolution, WholeBodyIK
 from pliant.control.ik_params import WholeBodyIKParams
@@ -75,6 +83,10 @@ from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
 __all__ = [
     "AdmittanceOutput",
     "ArmProximity",
+    "ArticulationEstimate",
+    "ArticulationIdentifier",
+    "ArticulationIdentifierParams",
+    "ArticulationType",
     "BaseProximity",
     "CartesianController",
     "CartesianOutput",
