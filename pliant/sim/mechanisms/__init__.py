@@ -11,7 +11,8 @@ one-DoF device, one concern per module:
 - :mod:`~pliant.sim.mechanisms.schema` -- the TOML schema (load, and describe back);
 - :mod:`~pliant.sim.mechanisms.builder` -- the spec into an ``mujoco.MjSpec``;
 - :mod:`~pliant.sim.mechanisms.latch` -- the break-away latch at run time;
-- :mod:`~pliant.sim.mechanisms.state` -- the ground truth an evaluation needs.
+- :mod:`~pliant.sim.mechanisms.state` -- the ground truth an evaluation needs (the state and
+  the articulation).
 
 World convention: z up; the robot stands near the origin facing +x; device fronts face -x at about
 x = 0.8 m. The joint coordinate q is the opening from closed (q = 0 closed, q > 0 open), in metres
@@ -38,7 +39,13 @@ from pliant.sim.mechanisms.presets import (
 )
 from pliant.sim.mechanisms.schema import describe_mechanism, load_mechanism, mechanism_from_dict
 from pliant.sim.mechanisms.spec import PANEL_M, Latch, Mechanism, Prismatic, Revolute, goal
-from pliant.sim.mechanisms.state import MechanismState, mechanism_state, start_force_n
+from pliant.sim.mechanisms.state import (
+    ArticulationTruth,
+    MechanismState,
+    articulation_truth,
+    mechanism_state,
+    start_force_n,
+)
 
 __all__ = [
     "ARMATURE",
@@ -47,6 +54,7 @@ __all__ = [
     "KITCHEN",
     "PANEL_M",
     "PRESETS",
+    "ArticulationTruth",
     "Latch",
     "LatchController",
     "Mechanism",
@@ -55,6 +63,7 @@ __all__ = [
     "Prismatic",
     "Revolute",
     "add_mechanism",
+    "articulation_truth",
     "cupboard_door",
     "describe_mechanism",
     "drawer",

@@ -1,4 +1,5 @@
-"""Ground truth of a mechanism: its opening, the handle's position and path tangent."""
+"""Ground truth of a mechanism: its opening, the handle's position and path tangent, its
+articulation (type, axis, centre and radius)."""
 
 from __future__ import annotations
 
@@ -48,6 +49,37 @@ def mechanism_state(
         t_world_handle=column / scale,
         arc_length_m=q * scale,
     )
+
+
+class ArticulationTruth(NamedTuple):
+    """What a mechanism is, from the compiled model: the answer an identification is judged
+    against (world frame)."""
+
+    type: str  # "prismatic" (a slide joint) or "revolute" (a hinge)
+    axis: np.ndarray  # (3,) unit: the slide's opening direction, or the hinge axis, opening = +
+    centre_m: np.ndarray | None  # (3,) the handle's circle centre (revolute) [m]
+    radius_m: float | None  # the handle's distance from the hinge axis (revolute) [m]
+
+
+def articulation_truth(
+    model: mujoco.MjModel, data: mujoco.MjData, names: MechanismNames
+) -> ArticulationTruth:
+    """The mechanism's joint as MuJoCo has it: type, world axis, and for a hinge the handle
+    site's circle about it (its foot on the axis and its distance).
+
+    Recomputes the kinematics of ``data`` (``mj_kinematics``; the simulation state is
+    unchanged). The axis is the joint's (``xaxis``), a positive q opening; the circle is the
+    handle site's at the current opening (any opening: the site turns rigidly about the axis).
+    """
+    joint = model.joint(names.joint)
+    mujoco.mj_kinematics(model, data)
+    axis = data.xaxis[joint.id] / np.linalg.norm(data.xaxis[joint.id])  # (3,) a copy, unit
+    if int(joint.type[0]) == mujoco.mjtJoint.mjJNT_SLIDE:
+        return ArticulationTruth("prismatic", axis, None, None)
+    anchor = data.xanchor[joint.id]  # (3,) a point of the axis [m]
+    handle = data.site_xpos[model.site(names.handle_site).id]  # (3,)
+    centre = anchor + float((handle - anchor) @ axis) * axis
+    return ArticulationTruth("revolute", axis, centre, float(np.linalg.norm(handle - centre)))
 
 
 def start_force_n(mech: Mechanism) -> float:

@@ -1,6 +1,7 @@
 """Tests of pliant.sim.mechanisms.state.
 
 mechanism_state: handle paths are circles about the hinge and lines along the slide.
+articulation_truth: the joint's type and axis, the handle's circle, as the specs say.
 start_force_n: latch or friction, weight and spring at closed, as a force at the handle.
 """
 
@@ -16,12 +17,15 @@ from pliant.experiments.families import HorizontalHingeFamily
 from pliant.sim.mechanisms import (
     Prismatic,
     Revolute,
+    articulation_truth,
     drawer,
+    mechanism_state,
     start_force_n,
 )
 from tests.sim.mechanisms.helpers import (
     AXES,
     FEW,
+    build,
     handle_path,
     prismatics,
     revolutes,
@@ -91,6 +95,51 @@ def test_prismatic_handle_path_is_a_line_along_the_axis(mech: Prismatic) -> None
         assert state.arc_length_m == pytest.approx(q)
         np.testing.assert_allclose(R[:, 0], -mech.axis, atol=1e-9)
         np.testing.assert_allclose(R[:, 2], mech.handle_bar_axis, atol=1e-9)
+
+
+# --- articulation_truth ----------------------------------------------------------------------
+
+
+@FEW
+@given(mech=revolutes())
+def test_a_hinge_is_revolute_about_its_axis_with_the_handle_circle(mech: Revolute) -> None:
+    """Its axis is the spec's, reversed for a door that swings away (a positive q opens); the
+    centre on the axis, the radius the handle's path radius, at any opening."""
+    model, data, names = build(mech)
+    sign = -1.0 if mech.pushed else 1.0
+    qadr = model.joint(names.joint).qposadr[0]
+    for q in (0.0, 0.3 * mech.opening_range_rad):
+        data.qpos[qadr] = q
+        truth = articulation_truth(model, data, names)
+        assert truth.type == "revolute"
+        np.testing.assert_allclose(truth.axis, sign * mech.hinge_axis, atol=1e-9)
+        offset = truth.centre_m - mech.hinge_point_m
+        np.testing.assert_allclose(np.cross(offset, mech.hinge_axis), 0.0, atol=1e-9)
+        assert truth.radius_m == pytest.approx(mech.path_radius_m, abs=1e-9)
+        handle = mechanism_state(model, data, names).p_world_handle
+        assert (handle - truth.centre_m) @ truth.axis == pytest.approx(0.0, abs=1e-9)
+        # the opening sense: the tangent is the axis × the radial direction
+        radial = (handle - truth.centre_m) / truth.radius_m
+        tangent = mechanism_state(model, data, names).t_world_handle
+        np.testing.assert_allclose(np.cross(truth.axis, radial), tangent, atol=1e-9)
+
+
+@pytest.mark.parametrize("pushed", [False, True])
+def test_a_door_that_swings_away_turns_about_the_reversed_axis(pushed: bool) -> None:
+    mech = Revolute((0.0, 0.0, 1.0), (0.8, -0.2, 1.0), 0.4, 2.0, pushed=pushed)
+    model, data, names = build(mech)
+    truth = articulation_truth(model, data, names)
+    np.testing.assert_allclose(truth.axis, (0.0, 0.0, -1.0 if pushed else 1.0), atol=1e-12)
+    np.testing.assert_allclose(truth.centre_m, (0.8, -0.2, 1.0), atol=1e-9)
+
+
+@FEW
+@given(mech=prismatics())
+def test_a_slide_is_prismatic_along_its_opening_direction(mech: Prismatic) -> None:
+    model, data, names = build(mech)
+    truth = articulation_truth(model, data, names)
+    assert truth.type == "prismatic" and truth.centre_m is None and truth.radius_m is None
+    np.testing.assert_allclose(truth.axis, mech.axis, atol=1e-9)
 
 
 # --- start_force_n ---------------------------------------------------------------------------
