@@ -7,7 +7,7 @@ import math
 from collections.abc import Callable
 from contextlib import ExitStack
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.markup import escape
@@ -165,7 +165,31 @@ def _report(target: str, spec: TrialSpec, result: TrialResult, out: Path) -> Non
         f"peak ‖f‖ {force('peak_force_n')}, direction converged "
         + ("never" if convergence is None else f"after {convergence:.2f} s")
     )
+    common.console.print(f"  {escape(_identified(result.identified, unit, scale))}")
     common.console.print(f"  wrote {out / 'result.json'} and {out / 'series.npz'}")
+
+
+def _identified(identified: dict[str, Any] | None, unit: str, scale: float) -> str:
+    """One line on the identification (``result.json``'s ``identified``): the type and its
+    confidence, the axis and its error, a revolute's radius and its error, when it was right.
+    ``unit`` and ``scale`` give the opening in the mechanism's units (° or m)."""
+    if not identified or identified.get("type") is None:
+        return "identified nothing (too little motion)"
+    axis = ", ".join(f"{value:.2f}" for value in identified["axis"])
+    text = (
+        f"identified {identified['type']} (confidence {identified['type_confidence']:.0%}"
+        f"{'' if identified['type_correct'] else ', wrong'}), axis ({axis})"
+    )
+    if identified["axis_error_deg"] is not None:
+        text += f" {identified['axis_error_deg']:.2f}° off"
+    if identified["radius_m"] is not None:
+        text += f", radius {identified['radius_m']:.3f} m"
+        if identified["radius_error_m"] is not None:
+            text += f" ({1e3 * identified['radius_error_m']:+.1f} mm)"
+    since = identified["correct_from_opening"]
+    if since is not None:
+        text += f"; right since {since * scale:.3g}{unit}"
+    return text
 
 
 def run(

@@ -31,6 +31,7 @@ from pliant import files
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.conditions import FORCE_LIMIT_N, beyond_force_limit, trial_conditions
+from pliant.experiments.identification_summary import identification_stats, identification_table
 from pliant.experiments.methods import METHODS, method
 from pliant.experiments.runner import Job, Plan, run_trials
 from pliant.experiments.statistics import (
@@ -174,7 +175,8 @@ def merge_plans(path: Path, plan: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _stats(records: list[dict[str, Any]], planned: int) -> dict[str, Any]:
-    """Success, outcome counts and force/time statistics of ``records`` (None if no value)."""
+    """Success, outcomes, force/time statistics and the identification (:func:`~pliant.
+    experiments.identification_summary.identification_stats`) of ``records`` (None: no value)."""
     outcomes = outcome_counts(records)
     peak = metric_values(records, "peak_f_perp_n")
     return {
@@ -187,6 +189,7 @@ def _stats(records: list[dict[str, Any]], planned: int) -> dict[str, Any]:
         "median_persistent_f_perp_n": median_or_none(metric_values(records, "persistent_f_perp_n")),
         "median_time_to_open_s": median_or_none(metric_values(records, "time_to_open_s")),
         "outcomes": outcomes,
+        "identification": identification_stats(records),
     }
 
 
@@ -341,7 +344,7 @@ def _opened(stats: Mapping[str, Any]) -> str:
 
 
 def markdown(summary: Mapping[str, Any]) -> str:
-    """The summary as markdown: methods × key numbers, success per family, the failures."""
+    """The summary as markdown: key numbers, success per family, identification, failures."""
     suite = summary["suite"]
     methods: Mapping[str, Any] = summary["methods"]
     text = ""
@@ -372,6 +375,7 @@ def markdown(summary: Mapping[str, Any]) -> str:
         for name, stats in methods.items():
             cells = [_opened(stats["families"][family]) for family in families]
             text += f"| {name} | " + " | ".join(cells) + " |\n"
+    text += identification_table(methods)
     redraws = summary.get("redraws")
     if redraws:
         text += (

@@ -4,7 +4,8 @@ parameters"), and its binding to the simulated robot.
 The paper leaves the gains open ("chosen heuristically so that no contact instability
 occurred"). The task-space ones (admittance, force-follow, deadbands, the gated estimator) are
 :mod:`pliant.control.defaults`, explained in ``docs/controller.md``; this module adds what is
-the simulated robot's (tool, limits, joint gains, IK weights); the figures that justify them
+the simulated robot's (tool, limits, joint gains, IK weights, the grasp's compliance the
+identifier corrects for); the figures that justify them
 come from ``pliant reproduce``.
 """
 
@@ -16,11 +17,13 @@ import numpy as np
 
 from pliant.control import defaults
 from pliant.control.controller import ControllerParams
+from pliant.control.identification import ArticulationIdentifierParams
 from pliant.control.ik_params import WholeBodyIKParams
 from pliant.control.joint_pd import JointPDParams
 from pliant.control.limits import CollisionAvoidanceParams
 from pliant.control.operator import DirectionSourceParams
 from pliant.control.supervisor import SupervisorParams
+from pliant.sim.grasp import GraspParams
 from pliant.sim.robot import Q_READY, RobotIndices, tool_conditioning
 
 # The manipulator's joint loop: the torso lift [N/m, N·s/m], then the arm [N·m/rad, N·m·s/rad].
@@ -122,3 +125,10 @@ def controller_params(
         joint_pd=joint_pd,
         supervisor=SUPERVISOR if supervisor is None else supervisor,
     )
+
+
+def identifier_params(grasp: GraspParams) -> ArticulationIdentifierParams:
+    """The articulation identifier beside every trial's controller: the library's defaults,
+    with the compliance of the simulated robot's grasp, ``1 / grasp.stiffness_n_m`` (the robot
+    knows its gripper as it knows its tool; docs/controller.md, Identification)."""
+    return ArticulationIdentifierParams(grasp_compliance_m_n=1.0 / grasp.stiffness_n_m)

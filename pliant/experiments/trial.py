@@ -27,8 +27,9 @@ from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
 from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
+from pliant.experiments.identification import IdentificationRecorder
 from pliant.experiments.methods import method
-from pliant.experiments.params import controller_params
+from pliant.experiments.params import controller_params, identifier_params
 from pliant.experiments.recording import Recorder, trial_metrics
 from pliant.sim.approaches import APPROACHES
 from pliant.sim.kinematics import MujocoKinematics
@@ -187,7 +188,9 @@ class TrialSpec:
 
 @dataclass
 class TrialResult:
-    """Outcome, metrics (from ground truth) and the time series of one trial."""
+    """Outcome, metrics (from ground truth) and the time series of one trial, and what the
+    articulation identifier made of the mechanism (:meth:`pliant.experiments.identification.
+    IdentificationRecorder.report`; None in results made without one)."""
 
     outcome: str
     reason: str
@@ -198,6 +201,7 @@ class TrialResult:
     wall_time_s: float
     metrics: dict[str, float | None]
     series: dict[str, np.ndarray] = field(repr=False)
+    identified: dict[str, Any] | None = None
 
     @property
     def success(self) -> bool:
@@ -215,6 +219,7 @@ class TrialResult:
             "sim_time_s": self.sim_time_s,
             "wall_time_s": self.wall_time_s,
             "metrics": self.metrics,
+            "identified": self.identified,
         }
 
     def save_series(self, path: str | os.PathLike[str]) -> Path:
@@ -311,6 +316,8 @@ def run_trial(
     controller, robot, first = trial_controller(spec, world)
     base_command = np.zeros(N_BASE)
     recorder = Recorder(world)
+    identification = IdentificationRecorder(identifier_params(world.grasp), world)
+    kinematics = controller.kinematics  # its last evaluation is the tick's: the hand at q
     dt = world.control_dt_s
     lower = (world.robot.q_lower[N_BASE:] - JOINT_LIMIT_TOLERANCE_RAD).tolist()
     upper = (world.robot.q_upper[N_BASE:] + JOINT_LIMIT_TOLERANCE_RAD).tolist()
@@ -333,6 +340,9 @@ def run_trial(
         )
         world.step(out.tau_arm, base_command if spec.fixed_base else out.qdot_base)
         recorder.tick(tick, out)
+        if out.operator is not None:  # a valid tick: the identifier sees what the operator saw
+            p_hand = kinematics.evaluate(q).p_world_hand
+            identification.tick(dt, p_hand, out.operator.wrench[:3], world.time_s, recorder.opening)
         if on_tick is not None:
             on_tick(tick, world)
         if runaway(qvel.tolist()):
@@ -371,6 +381,7 @@ def run_trial(
         wall_time_s=time.perf_counter() - started,
         metrics=trial_metrics(series, recorder, world),
         series=series,
+        identified=identification.report(),
     )
 
 

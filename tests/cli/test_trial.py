@@ -42,6 +42,32 @@ def test_run_writes_result_and_series(tmp_path: Path) -> None:
     assert data["spec"]["v_d_m_s"] == 0.04 and data["spec"]["time_limit_s"] == 0.3
     assert (out / "series.npz").is_file()
     assert "timeout" in result.stdout
+    assert data["identified"]["truth"]["type"] == "prismatic"
+    assert "identified nothing (too little motion)" in result.stdout  # 0.3 s: a few mm
+
+
+def test_the_identification_is_reported_in_one_line() -> None:
+    door = {
+        "type": "revolute",
+        "type_confidence": 0.9994,
+        "type_correct": True,
+        "axis": [0.0001, -0.0002, 1.0],
+        "axis_error_deg": 0.0153,
+        "radius_m": 0.40155,
+        "radius_error_m": 2.4e-5,
+        "correct_from_opening": 0.1132,
+    }
+    line = cli_trial._identified(door, "°", math.degrees(1.0))
+    assert line == (
+        "identified revolute (confidence 100%), axis (0.00, -0.00, 1.00) 0.02° off, "
+        "radius 0.402 m (+0.0 mm); right since 6.49°"
+    )
+    wrong = {**door, "type": "prismatic", "type_correct": False, "axis_error_deg": None}
+    wrong.update(radius_m=None, radius_error_m=None, correct_from_opening=None)
+    assert cli_trial._identified(wrong, "°", math.degrees(1.0)) == (
+        "identified prismatic (confidence 100%, wrong), axis (0.00, -0.00, 1.00)"
+    )
+    assert cli_trial._identified(None, " m", 1.0) == "identified nothing (too little motion)"
 
 
 def run_spec(tmp_path: Path, args: list[str]) -> dict:

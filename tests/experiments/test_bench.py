@@ -41,6 +41,7 @@ STATS_KEYS = {
     "median_persistent_f_perp_n",
     "median_time_to_open_s",
     "outcomes",
+    "identification",
 }
 
 
@@ -121,6 +122,10 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
         assert set(stats["families"]) == {"drawer", "door_left"}
         assert stats["families"]["drawer"]["trials"] == 2
         assert STATS_KEYS <= set(stats["families"]["door_left"])
+        # 0.3 s: each trial reports what it identified, nothing yet (the error trial: no record)
+        identification = stats["identification"]
+        assert identification["trials"] == 2 and identification["identifier"]["identified"] == 0
+        assert identification["epc"]["type_accuracy"] is None
     assert len(summary["failures"]) == 3 * len(methods)
     failure = next(f for f in summary["failures"] if f["outcome"] == journal.ERROR)
     assert failure["trial"] == "drawer-0099" and "PlacementError" in failure["reason"]
@@ -142,6 +147,7 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
     assert "| method | opened | peak f⊥ median / p95 [N] |" in text
     assert f"| {methods[0]} | 0/3 (0%) |" in text and "Opened, by family:" in text
     assert f"{methods[0]}/drawer-0099: error (PlacementError" in text
+    assert f"| {methods[0]} | drawer | identifier | 0 | – |" in text
     for png in (SUCCESS_PNG, F_PERP_PNG):
         assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -37,6 +37,16 @@ def test_paper_method_opens_each_preset_with_small_perpendicular_force(preset, p
     assert m["direction_convergence_s"] is not None
     # The IK never lets the reference cross a limit; the tracked joint may touch it (< 1 mrad).
     assert m["min_joint_margin_rad"] > -1e-3
+    # Beside the controller, the identifier: a slide is prismatic, a hinge revolute, from the
+    # hand's path and force alone (judged against the world's joint).
+    identified = result.identified
+    assert identified["type"] == ("prismatic" if preset == "drawer" else "revolute")
+    assert identified["type_correct"] and identified["type_confidence"] > 0.99
+    assert identified["axis_error_deg"] < 1.0
+    if preset != "drawer":
+        assert abs(identified["radius_error_m"]) < 5e-3
+        assert identified["centre_error_m"] < 5e-3
+    assert identified["early"]["type_correct"]  # already at 5 cm or 20°
 
 
 def test_without_projection_the_perpendicular_force_persists():

@@ -11,6 +11,7 @@ import pytest
 
 from pliant.control.controller import ControllerParams, WholeBodyController
 from pliant.control.estimator import DirectionEstimatorParams
+from pliant.control.identification import ArticulationIdentifierParams
 from pliant.control.limits import CollisionAvoidanceParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.errors import ParameterError
@@ -24,7 +25,9 @@ from pliant.experiments.params import (
     MANIPULATOR_P_GAIN,
     MANIPULATOR_QDOT_MAX,
     controller_params,
+    identifier_params,
 )
+from pliant.sim.grasp import GraspParams
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import cupboard_door, drawer
 from pliant.sim.robot import (
@@ -207,3 +210,14 @@ def test_a_model_without_the_robot_raises() -> None:
         controller_params(model, V_D, DIRECTION)
     with pytest.raises(ParameterError, match="base_x"):
         controller_params(model, V_D, DIRECTION, fixed_base=True)
+
+
+def test_the_identifier_corrects_for_the_grasp_s_compliance() -> None:
+    """The library's identifier, with the compliance of the grasp it is given (the robot's
+    gripper, as the tool): the defaults otherwise."""
+    params = identifier_params(GraspParams(stiffness_n_m=2.0e4))
+    assert params.grasp_compliance_m_n == pytest.approx(5e-5)
+    defaults = ArticulationIdentifierParams()
+    for name in ("point_spacing_m", "capacity", "min_points", "min_radius_m", "max_radius_m"):
+        assert getattr(params, name) == getattr(defaults, name)
+    assert identifier_params(GraspParams()).grasp_compliance_m_n == pytest.approx(1e-4)

@@ -410,6 +410,7 @@ def test_a_short_trial_gives_an_outcome_series_and_metrics(runs: dict, name: str
     summary = result.summary()
     assert json.loads(json.dumps(summary, allow_nan=False)) == summary
     assert "series" not in summary
+    assert summary["identified"]["truth"]["type"] in ("prismatic", "revolute")
 
 
 def test_a_fixed_base_stays_put(runs: dict) -> None:
