@@ -5,14 +5,17 @@ ArticulationIdentifier` (an observer: nothing steers along it). :class:`Identifi
 feeds it the measured hand position and the conditioned force of each valid tick, keeps the time
 and opening of each refit, and at the end judges the last estimate against the mechanism's joint
 in the simulated world (:func:`pliant.sim.mechanisms.articulation_truth`) — the ``identified``
-object of ``result.json``. For comparison it fits the same path points once more the way the
-``epc`` method does (:func:`pliant.control.articulation.fit_path`: Kåsa's circle in the best
-plane, a line when the curvature is not significant or the radius above 3 m; Jain and Kemp's
-EPC). :mod:`pliant.experiments.identification_summary` summarizes the records of a benchmark.
+object of ``result.json``. For comparison, on the same ticks: the identifier on the hand's own
+path (without the grasp correction), and the fit of that path the ``epc`` method makes
+(:func:`pliant.control.articulation.fit_path`: Kåsa's circle in the best plane, a line when the
+curvature is not significant or the radius above 3 m; Jain and Kemp's EPC, which fits the end
+effector's trajectory). :mod:`pliant.experiments.identification_summary` summarizes the
+records of a benchmark.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any, NamedTuple
@@ -95,8 +98,59 @@ def _first_lasting(refits: Sequence[Refit], ok: Sequence[bool]) -> Refit | None:
     return first
 
 
+class _Track:
+    """One identifier fed every valid tick, and its refits."""
+
+    def __init__(self, params: ArticulationIdentifierParams) -> None:
+        self.identifier = params.build()
+        self.refits: list[Refit] = []
+
+    def tick(
+        self, dt: float, p_world_hand: np.ndarray, f_world: np.ndarray, t_s: float, opening: float
+    ) -> ArticulationEstimate | None:
+        fits = self.identifier.fits
+        estimate = self.identifier.step(dt, p_world_hand, f_world)
+        if estimate is not None and self.identifier.fits != fits:
+            self.refits.append(Refit(t_s, opening, estimate.type, estimate.type_confidence))
+        return estimate
+
+    def judged(self, truth: ArticulationTruth) -> dict[str, Any]:
+        """The latest estimate's type, confidence, axis and radius, judged (:func:`judge`);
+        ``type`` None before the first estimate."""
+        estimate = self.identifier.estimate
+        if estimate is None:
+            return {"type": None}
+        axis, radius = _axis_and_radius(estimate)
+        return {
+            "type": estimate.type.value,
+            "type_confidence": estimate.type_confidence,
+            "axis": axis.tolist(),
+            "radius_m": radius,
+            **judge(estimate.type, axis, radius, truth),
+        }
+
+    def since(self, truth: ArticulationTruth) -> dict[str, Any]:
+        """When the type became right for good (``correct_from_s``, ``correct_from_opening``)
+        and right with a confidence of at least :data:`CONFIDENT` (``confident_from_s``)."""
+        right = [refit.type.value == truth.type for refit in self.refits]
+        sure = [
+            ok and refit.type_confidence >= CONFIDENT
+            for ok, refit in zip(right, self.refits, strict=True)
+        ]
+        correct, confident = _first_lasting(self.refits, right), _first_lasting(self.refits, sure)
+        return {
+            "correct_from_s": None if correct is None else correct.t_s,
+            "correct_from_opening": None if correct is None else correct.opening,
+            "confident_from_s": None if confident is None else confident.t_s,
+        }
+
+
 class IdentificationRecorder:
-    """The identifier of a trial, fed every valid tick, its refits and its early estimate.
+    """The identifier of a trial, fed every valid tick, judged at the end and early on.
+
+    Beside it, two baselines on the same ticks: the same identifier without the grasp
+    correction (the hand's own path, ``uncorrected``) and the EPC-style fit of that path's
+    points (``epc``: EPC fits the end effector's trajectory, which is the hand's).
 
     Args:
         params: the identifier's parameters (:func:`pliant.experiments.params.
@@ -106,9 +160,11 @@ class IdentificationRecorder:
     """
 
     def __init__(self, params: ArticulationIdentifierParams, world: World) -> None:
-        self.identifier = params.build()
+        self._track = _Track(params)
+        self._uncorrected = _Track(dataclasses.replace(params, grasp_compliance_m_n=0.0))
+        self.identifier = self._track.identifier
+        self.refits = self._track.refits
         self.truth = articulation_truth(world.model, world.data, world.names)
-        self.refits: list[Refit] = []
         prismatic = self.truth.type == ArticulationType.PRISMATIC.value
         self.early_opening = EARLY_TRAVEL_M if prismatic else EARLY_ANGLE_RAD
         self._early: dict[str, Any] | None = None
@@ -119,27 +175,24 @@ class IdentificationRecorder:
         """Feed one valid tick: the measured hand position (3,) [m] and the conditioned
         contact force (3,) [N] the controller used, at simulated time ``t_s`` [s] and opening
         ``opening`` [m or rad] (ground truth, recorded only)."""
-        fits = self.identifier.fits
-        estimate = self.identifier.step(dt, p_world_hand, f_world)
-        if estimate is not None and self.identifier.fits != fits:
-            self.refits.append(Refit(t_s, opening, estimate.type, estimate.type_confidence))
+        self._track.tick(dt, p_world_hand, f_world, t_s, opening)
+        self._uncorrected.tick(dt, p_world_hand, f_world, t_s, opening)
         if self._early is None and opening >= self.early_opening:
-            self._early = {"t_s": t_s, "opening": opening, **self._judged(estimate)}
+            self._early = {"t_s": t_s, "opening": opening, **self._judged()}
 
-    def _judged(self, estimate: ArticulationEstimate | None) -> dict[str, Any]:
-        """``estimate`` and the EPC-style fit of the points now, judged (:func:`judge`)."""
-        epc = _epc(self.identifier.points, self.truth)
-        if estimate is None:
-            return {"type": None, "epc": epc}
-        axis, radius = _axis_and_radius(estimate)
-        return {"type": estimate.type.value, **judge(estimate.type, axis, radius, self.truth)} | {
-            "epc": epc
+    def _judged(self) -> dict[str, Any]:
+        """The identifier's estimate now, the uncorrected one's and the EPC-style fit, judged."""
+        return {
+            **self._track.judged(self.truth),
+            "uncorrected": self._uncorrected.judged(self.truth),
+            "epc": _epc(self._uncorrected.identifier.points, self.truth),
         }
 
     def report(self) -> dict[str, Any]:
-        """The ``identified`` object of ``result.json``: the last estimate, the mechanism's
-        truth, the errors, when the type became right, the estimate once the handle had moved
-        :data:`EARLY_TRAVEL_M` or :data:`EARLY_ANGLE_RAD`, the EPC-style fits."""
+        """The ``identified`` object of ``result.json``: the last estimate with its
+        uncertainties, the mechanism's truth, the errors, when the type became right, the
+        same once the handle had moved :data:`EARLY_TRAVEL_M` or :data:`EARLY_ANGLE_RAD`
+        (``early``), and the two baselines (``uncorrected``, ``epc``)."""
         sim = self.truth
         truth = {
             "type": sim.type,
@@ -150,7 +203,7 @@ class IdentificationRecorder:
         estimate = self.identifier.estimate
         if estimate is None:
             return {"type": None, "points": len(self.identifier.points), "truth": truth}
-        report: dict[str, Any] = {**_describe(estimate), "truth": truth, **self._judged(estimate)}
+        report: dict[str, Any] = {**_describe(estimate), "truth": truth, **self._judged()}
         circle = estimate.circle
         revolute = estimate.type is ArticulationType.REVOLUTE and circle is not None
         report["centre_error_m"] = (
@@ -158,14 +211,8 @@ class IdentificationRecorder:
             if revolute and report["type_correct"]
             else None
         )
-        correct = _first_lasting(self.refits, [r.type.value == sim.type for r in self.refits])
-        confident = _first_lasting(
-            self.refits,
-            [r.type.value == sim.type and r.type_confidence >= CONFIDENT for r in self.refits],
-        )
-        report["correct_from_s"] = None if correct is None else correct.t_s
-        report["correct_from_opening"] = None if correct is None else correct.opening
-        report["confident_from_s"] = None if confident is None else confident.t_s
+        report.update(self._track.since(sim))
+        report["uncorrected"].update(self._uncorrected.since(sim))
         report["early"] = self._early
         return journal.json_ready(report)  # an axis of a degenerate fit may be inf: None
 

@@ -1,6 +1,7 @@
 """The identification over a benchmark's records: type accuracy and median errors of the
-identifier and of the EPC-style fit on the same trials (:mod:`pliant.experiments.identification`
-makes the ``identified`` object of each trial's result), and their markdown table.
+identifier, of the identifier without the grasp correction and of the EPC-style fit on the same
+trials (:mod:`pliant.experiments.identification` makes the ``identified`` object of each
+trial's result), and their markdown table.
 """
 
 from __future__ import annotations
@@ -37,17 +38,30 @@ def _errors(entries: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _correct_since_early(entries: Sequence[Mapping[str, Any]]) -> float | None:
+    """The share of ``entries`` that reached the early opening whose type was right from then
+    to the end (``correct_from_opening`` at most the ``early`` opening)."""
+    since = [
+        entry.get("correct_from_opening") is not None
+        and entry["correct_from_opening"] <= entry["early"]["opening"]
+        for entry in entries
+        if entry.get("early") is not None
+    ]
+    return _share(since)
+
+
 def identification_stats(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The identification over journaled trial ``records`` (their ``result.identified``).
 
     Returns:
-        ``{"trials"`` (records with an ``identified`` object), ``"identifier"`` and ``"epc"``
-        (the EPC-style fit of the same points): ``{"identified"`` (with an estimate),
+        ``{"trials"`` (records with an ``identified`` object), ``"identifier"``,
+        ``"uncorrected"`` (the identifier without the grasp correction) and ``"epc"`` (the
+        EPC-style fit of the hand's path), each ``{"identified"`` (with an estimate),
         ``"type_accuracy"`` (share of those of the right type at the end),
         ``"median_axis_error_deg"``, ``"median_radius_error_m"`` (absolute; over those of the
         right type), ``"early"`` (trials that reached the early opening),
-        ``"early_type_accuracy"`` (share of those whose type was right then)``}``; the
-        identifier's also ``"correct_since_early"`` (share of the early ones whose type was
+        ``"early_type_accuracy"`` (share of those whose type was right then)``}``; the two
+        identifiers' also ``"correct_since_early"`` (share of the early ones whose type was
         right from then to the end) and ``"median_correct_from_s"``.  None where there is
         nothing to count.
     """
@@ -56,28 +70,29 @@ def identification_stats(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]
         for record in records
         if record["result"].get("identified") is not None
     ]
-    early = [entry for entry in entries if entry.get("early") is not None]
-    since = [
-        entry.get("correct_from_opening") is not None
-        and entry["correct_from_opening"] <= entry["early"]["opening"]
-        for entry in early
-    ]
-    correct_from = [
-        entry["correct_from_s"] for entry in entries if entry.get("correct_from_s") is not None
-    ]
-    epc = [
-        {**entry.get("epc", {"type": None}), "early": (entry.get("early") or {}).get("epc")}
-        for entry in entries
-    ]
-    return {
-        "trials": len(entries),
-        "identifier": {
-            **_errors(entries),
-            "correct_since_early": _share(since),
+    stats: dict[str, Any] = {"trials": len(entries)}
+    for name in ("identifier", "uncorrected"):
+        fits = [_baseline(entry, name) for entry in entries]
+        correct_from = [
+            fit["correct_from_s"] for fit in fits if fit.get("correct_from_s") is not None
+        ]
+        stats[name] = {
+            **_errors(fits),
+            "correct_since_early": _correct_since_early(fits),
             "median_correct_from_s": median_or_none(correct_from),
-        },
-        "epc": _errors(epc),
-    }
+        }
+    stats["epc"] = _errors([_baseline(entry, "epc") for entry in entries])
+    return stats
+
+
+def _baseline(entry: Mapping[str, Any], name: str) -> Mapping[str, Any]:
+    """The fit ``name`` of an ``identified`` entry (``identifier``: the entry itself), with
+    its own ``early`` judgement (and the early opening); type None where it has none."""
+    early = entry.get("early")
+    if name == "identifier":
+        return entry
+    own_early = None if early is None else {"opening": early["opening"], **early[name]}
+    return {**entry.get(name, {"type": None}), "early": own_early}
 
 
 def _percent(value: float | None) -> str:
@@ -90,16 +105,16 @@ def _row(label: str, stats: Mapping[str, Any]) -> str:
         f"| {label} | {stats['identified']} | {_percent(stats['type_accuracy'])} "
         f"| {_percent(stats['early_type_accuracy'])} "
         f"| {_percent(stats.get('correct_since_early'))} "
-        f"| {number(stats['median_axis_error_deg'], 2)} "
-        f"| {'–' if radius is None else f'{1e3 * radius:.1f}'} |"
+        f"| {number(stats['median_axis_error_deg'], 3)} "
+        f"| {'–' if radius is None else f'{1e3 * radius:.2f}'} |"
     )
 
 
 def identification_table(methods: Mapping[str, Mapping[str, Any]]) -> str:
-    """Markdown: per method and family, the identifier against the EPC-style fit of the same
-    points (type accuracy at the end and at 5 cm or 20°, median axis and radius errors at the
-    end), from the ``identification`` entries of a benchmark summary; empty when no record
-    has one."""
+    """Markdown: per method and family, the identifier, the uncorrected identifier and the
+    EPC-style fit (type accuracy at the end and at 5 cm or 20°, median axis and radius errors
+    at the end), from the ``identification`` entries of a benchmark summary; empty when no
+    record has one."""
     rows = []
     for name, stats in methods.items():
         groups = {"all": stats.get("identification")} | {
@@ -108,13 +123,15 @@ def identification_table(methods: Mapping[str, Mapping[str, Any]]) -> str:
         for group, ident in groups.items():
             if ident and ident["trials"]:
                 rows.append(_row(f"{name} | {group} | identifier", ident["identifier"]))
+                rows.append(_row(f"{name} | {group} | uncorrected", ident["uncorrected"]))
                 rows.append(_row(f"{name} | {group} | EPC-style fit", ident["epc"]))
     if not rows:
         return ""
     return (
-        "\nIdentification (docs/controller.md, Identification): the type at the end of the "
-        "trial, once the handle has moved 5 cm or 20°, and right from then on; the errors "
-        "at the end, of the trials of the right type:\n\n"
+        "\nIdentification (docs/controller.md, Identification): the identifier, the same on the "
+        "hand's path without the grasp correction (uncorrected), the EPC-style fit of that "
+        "path; the type at the end of the trial, once the handle has moved 5 cm or 20°, and "
+        "right from then on; the errors at the end, of the trials of the right type:\n\n"
         "| method | family | fit | identified | type right | at 5 cm / 20° | from then on "
         "| axis error median [°] | radius error median [mm] |\n"
         "|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n"

@@ -88,6 +88,11 @@ def test_a_preset_s_path_is_identified_and_judged(worlds, name, opening):
     assert recorder.early_opening == early
     assert report["early"]["opening"] >= early and report["early"]["type_correct"] is True
     assert report["early"]["epc"]["type"] == report["truth"]["type"]
+    # no force: the uncorrected identifier saw the same path, the EPC-style fit its points
+    assert report["uncorrected"]["type"] == report["type"]
+    assert report["uncorrected"]["axis"] == report["axis"]
+    assert report["uncorrected"]["correct_from_s"] == report["correct_from_s"]
+    assert report["early"]["uncorrected"]["type_correct"] is True
     assert report["correct_from_opening"] <= report["early"]["opening"]
     assert report["correct_from_s"] <= report["confident_from_s"]
     assert report["epc"]["type_correct"] is True and report["epc"]["axis_error_deg"] < 0.5

@@ -25,11 +25,19 @@ def _record(
     epc: dict,
     early_epc: dict | None = None,
 ) -> dict:
-    identified = {
-        **end,
+    """A record whose identifier and uncorrected identifier agree (the same ``end``,
+    ``early``, ``correct_from``), and an EPC-style fit of its own."""
+    since = {
         "correct_from_s": None if correct_from is None else 10.0 * correct_from,
         "correct_from_opening": correct_from,
-        "early": None if early is None else {"opening": 0.35, **early, "epc": early_epc},
+    }
+    identified = {
+        **end,
+        **since,
+        "early": None
+        if early is None
+        else {"opening": 0.35, **early, "uncorrected": early, "epc": early_epc},
+        "uncorrected": {**end, **since},
         "epc": epc,
     }
     return {"result": {"outcome": outcome, "identified": identified}}
@@ -78,6 +86,7 @@ def test_stats_count_types_and_median_errors_of_both_fits():
     assert epc["median_radius_error_m"] == pytest.approx(0.004)
     assert epc["early"] == 2 and epc["early_type_accuracy"] == pytest.approx(0.5)
     assert "correct_since_early" not in epc
+    assert stats["uncorrected"] == ident  # the records' two identifiers agree
 
 
 def test_no_records_give_nones():
@@ -94,6 +103,7 @@ def test_the_table_has_a_row_per_method_group_and_fit():
     }
     text = identification_table(methods)
     assert "| method | family | fit | identified | type right | at 5 cm / 20° |" in text
-    assert "| gated | all | identifier | 3 | 66.7% | 50.0% | 50.0% | 0.30 | 3.0 |" in text
-    assert "| gated | door_left | EPC-style fit | 3 | 66.7% | 50.0% | – | 0.40 | 4.0 |" in text
+    assert "| gated | all | identifier | 3 | 66.7% | 50.0% | 50.0% | 0.300 | 3.00 |" in text
+    assert "| gated | door_left | EPC-style fit | 3 | 66.7% | 50.0% | – | 0.400 | 4.00 |" in text
+    assert "| gated | door_left | uncorrected | 3 | 66.7% | 50.0% | 50.0% | 0.300 | 3.00 |" in text
     assert identification_table({"gated": {"families": {}}}) == ""
