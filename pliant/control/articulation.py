@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pliant.control.checks import frozen
+from pliant.errors import ParameterError
 
 #: Ratio of the second to the first singular value of the centred path points below which the
 #: points are collinear to round-off and no plane (hence no circle) is defined.
@@ -146,7 +147,9 @@ class PathModels(NamedTuple):
     circle: CircleFit | None  # None: the points are collinear or the circle degenerate
     curvature_m_inv: float  # |k̂|, the path's curvature as a parabola [1/m]
     curvature_std_m_inv: float  # σ_κ, how well the path resolves a curvature (inf: not) [1/m]
-    log_bayes_factor: float  # ln p(points | revolute) / p(points | prismatic)
+    log_bayes_factor: (
+        float  # ln p(points | revolute) / p(points | prismatic); <= 0 without a circle
+    )
 
 
 GAUSS_NEWTON_ITERATIONS = 20
@@ -385,7 +388,15 @@ def fit_models(
 
     Returns:
         The two fits and the evidence (:class:`PathModels`).
+
+    Raises:
+        ParameterError: ``points`` not of shape (n, 3) with n >= 4, or not finite.
     """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 4:
+        raise ParameterError(f"points must be of shape (n, 3) with n >= 4, got {points.shape}")
+    if not np.isfinite(points).all():
+        raise ParameterError("points must be finite")
     n = len(points)
     centroid = points.mean(axis=0)  # (3,)
     centred = points - centroid  # (n, 3)
@@ -434,4 +445,6 @@ def fit_models(
         gain = 0.5 * (kappa / curvature_std) ** 2  # (RSS_line − RSS_parabola) / 2σ̂²
         low, high = 1.0 / max_radius_m, 1.0 / min_radius_m
         log_b = gain + _log_curvature_evidence(kappa, curvature_std, low, high)
+    if circle is None:  # no circle, no revolute to describe: the evidence can only say line
+        log_b = min(log_b, 0.0)
     return PathModels(line, circle, kappa, curvature_std, log_b)

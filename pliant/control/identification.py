@@ -150,8 +150,8 @@ class ArticulationIdentifier:
     of the positions sampled during it (``Σ p dt / Σ dt``, which divides i.i.d. position noise
     by the square root of the samples per piece). When ``capacity`` points are held, every
     other one is dropped, keeping the newest, and the spacing doubles: the record spans the
-    whole path since reset, in at most ``capacity`` points spaced at most twice as unevenly as
-    the spacing doubles.
+    whole path since reset in at most ``capacity`` points, about evenly spaced along it (the
+    kept points two old pieces apart, the new ones one piece of the doubled spacing).
 
     Refit: each time a point is stored and at least ``min_points`` are held,
     :func:`~pliant.control.articulation.fit_models` fits the line and the circle and weighs
@@ -260,6 +260,7 @@ class ArticulationIdentifier:
             self._refit()
 
     def _refit(self) -> None:
+        """Fit both models to the points and weigh them (:func:`fit_models`): the estimate."""
         params = self.params
         path = np.array(self._points)  # (n, 3)
         models = fit_models(path, params.min_noise_m, params.min_radius_m, params.max_radius_m)

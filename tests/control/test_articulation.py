@@ -18,6 +18,7 @@ from pliant.control.articulation import (
     fit_path,
     log_i0e,
 )
+from pliant.errors import ParameterError
 
 
 def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -275,3 +276,13 @@ def test_curvature_evidence_in_its_limits():
     sharp = 2.0 * math.log(1e-3 / 2.0) - math.log(math.log(high / low))
     assert _log_curvature_evidence(2.0, 1e-3, low, high) == pytest.approx(sharp, abs=1e-3)
     assert _log_curvature_evidence(0.05, 1e-3, low, high) < -1e4
+
+
+@pytest.mark.parametrize(
+    "points",
+    [np.zeros((3, 3)), np.zeros((6, 2)), np.zeros(12), np.full((6, 3), np.nan)],
+    ids=["three points", "2-D", "flat", "NaN"],
+)
+def test_fit_models_refuses_what_it_cannot_fit(points):
+    with pytest.raises(ParameterError, match="points"):
+        fit_models(points, MIN_NOISE_M, *RADII)
