@@ -95,15 +95,25 @@ def _baseline(entry: Mapping[str, Any], name: str) -> Mapping[str, Any]:
     return {**entry.get(name, {"type": None}), "early": own_early}
 
 
+FITS = (("identifier", "identifier"), ("uncorrected", "uncorrected"), ("epc", "EPC-style fit"))
+"""The fits of an ``identification`` entry, and their names in the tables."""
+
+
 def _percent(value: float | None) -> str:
     return "–" if value is None else f"{value:.1%}"
+
+
+def _right(stats: Mapping[str, Any]) -> str:
+    """Trials of the right type at the end over trials with an estimate: "26/27"."""
+    if not stats["identified"]:
+        return "–"
+    return f"{round(stats['type_accuracy'] * stats['identified'])}/{stats['identified']}"
 
 
 def _row(label: str, stats: Mapping[str, Any]) -> str:
     radius = stats["median_radius_error_m"]
     return (
-        f"| {label} | {stats['identified']} | {_percent(stats['type_accuracy'])} "
-        f"| {_percent(stats['early_type_accuracy'])} "
+        f"| {label} | {_right(stats)} | {_percent(stats['early_type_accuracy'])} "
         f"| {_percent(stats.get('correct_since_early'))} "
         f"| {number(stats['median_axis_error_deg'], 3)} "
         f"| {'–' if radius is None else f'{1e3 * radius:.2f}'} |"
@@ -111,28 +121,38 @@ def _row(label: str, stats: Mapping[str, Any]) -> str:
 
 
 def identification_table(methods: Mapping[str, Mapping[str, Any]]) -> str:
-    """Markdown: per method and family, the identifier, the uncorrected identifier and the
-    EPC-style fit (type accuracy at the end and at 5 cm or 20°, median axis and radius errors
-    at the end), from the ``identification`` entries of a benchmark summary; empty when no
-    record has one."""
-    rows = []
-    for name, stats in methods.items():
-        groups = {"all": stats.get("identification")} | {
-            family: entry.get("identification") for family, entry in stats["families"].items()
-        }
-        for group, ident in groups.items():
-            if ident and ident["trials"]:
-                rows.append(_row(f"{name} | {group} | identifier", ident["identifier"]))
-                rows.append(_row(f"{name} | {group} | uncorrected", ident["uncorrected"]))
-                rows.append(_row(f"{name} | {group} | EPC-style fit", ident["epc"]))
-    if not rows:
+    """Markdown, from the ``identification`` entries of a benchmark summary: per method, the
+    identifier, the uncorrected identifier and the EPC-style fit over all trials (type right
+    at the end, at 5 cm or 20° and from then on, median axis and radius errors at the end),
+    then the type right at the end by family; empty when no record has one."""
+    named = {
+        name: stats
+        for name, stats in methods.items()
+        if stats.get("identification") and stats["identification"]["trials"]
+    }
+    if not named:
         return ""
-    return (
-        "\nIdentification (docs/controller.md, Identification): the identifier, the same on the "
-        "hand's path without the grasp correction (uncorrected), the EPC-style fit of that "
-        "path; the type at the end of the trial, once the handle has moved 5 cm or 20°, and "
-        "right from then on; the errors at the end, of the trials of the right type:\n\n"
-        "| method | family | fit | identified | type right | at 5 cm / 20° | from then on "
-        "| axis error median [°] | radius error median [mm] |\n"
-        "|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n"
+    text = (
+        "\nIdentification (docs/controller.md §8): the identifier, the same on the hand's path "
+        "without the grasp correction (uncorrected), the EPC-style fit of that path; the type "
+        "at the end of the trial, once the handle has moved 5 cm or 20° and from then on; the "
+        "errors at the end, over the trials of the right type:\n\n"
+        "| method | fit | type right | at 5 cm / 20° | from then on | axis error median [°] "
+        "| radius error median [mm] |\n|---|---|---|---|---|---|---|\n"
     )
+    for name, stats in named.items():
+        for key, label in FITS:
+            text += _row(f"{name} | {label}", stats["identification"][key]) + "\n"
+    families = list(next(iter(named.values()))["families"])
+    text += "\nType right at the end, by family:\n\n| method | fit | " + " | ".join(families)
+    text += " |\n" + "|---" * (len(families) + 2) + "|\n"
+    for name, stats in named.items():
+        for key, label in FITS:
+            cells = [
+                _right(stats["families"][family]["identification"][key])
+                if stats["families"][family].get("identification")
+                else "–"
+                for family in families
+            ]
+            text += f"| {name} | {label} | " + " | ".join(cells) + " |\n"
+    return text

@@ -147,7 +147,7 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
     assert "| method | opened | peak f⊥ median / p95 [N] |" in text
     assert f"| {methods[0]} | 0/3 (0%) |" in text and "Opened, by family:" in text
     assert f"{methods[0]}/drawer-0099: error (PlacementError" in text
-    assert f"| {methods[0]} | drawer | identifier | 0 | – |" in text
+    assert f"| {methods[0]} | identifier | – | – | – | – | – |" in text  # 0.3 s: none yet
     for png in (SUCCESS_PNG, F_PERP_PNG):
         assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -96,14 +96,21 @@ def test_no_records_give_nones():
     assert stats["epc"]["median_axis_error_deg"] is None
 
 
-def test_the_table_has_a_row_per_method_group_and_fit():
+def test_the_tables_have_three_rows_per_method():
     stats = identification_stats(RECORDS)
+    empty = identification_stats([])
     methods = {
-        "gated": {"identification": stats, "families": {"door_left": {"identification": stats}}}
+        "gated": {
+            "identification": stats,
+            "families": {"door_left": {"identification": stats}, "lid": {"identification": empty}},
+        }
     }
     text = identification_table(methods)
-    assert "| method | family | fit | identified | type right | at 5 cm / 20° |" in text
-    assert "| gated | all | identifier | 3 | 66.7% | 50.0% | 50.0% | 0.300 | 3.00 |" in text
-    assert "| gated | door_left | EPC-style fit | 3 | 66.7% | 50.0% | – | 0.400 | 4.00 |" in text
-    assert "| gated | door_left | uncorrected | 3 | 66.7% | 50.0% | 50.0% | 0.300 | 3.00 |" in text
+    assert "| method | fit | type right | at 5 cm / 20° | from then on |" in text
+    assert "| gated | identifier | 2/3 | 50.0% | 50.0% | 0.300 | 3.00 |" in text
+    assert "| gated | uncorrected | 2/3 | 50.0% | 50.0% | 0.300 | 3.00 |" in text
+    assert "| gated | EPC-style fit | 2/3 | 50.0% | – | 0.400 | 4.00 |" in text
+    assert "| method | fit | door_left | lid |" in text
+    assert "| gated | identifier | 2/3 | – |" in text
     assert identification_table({"gated": {"families": {}}}) == ""
+    assert identification_table({"gated": {"identification": empty, "families": {}}}) == ""
