@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks, inputs, paths
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -114,20 +114,37 @@ class TranslationalAdmittance:
 
     State: the deviation ``Δp`` and its rate ``Δṗ`` (start at zero after :meth:`reset`). The
     1 kHz step works on Python floats: for 3-vectors that is about five times faster than
-    numpy's per-call overhead.
+    numpy's per-call overhead; with ``compiled`` (:mod:`pliant.control.paths`) it is a numba
+    kernel on an array of the state.
     """
 
-    def __init__(self, params: TranslationalAdmittanceParams) -> None:
+    def __init__(self, params: TranslationalAdmittanceParams, compiled: bool | None = None) -> None:
         self.params = params
         self._K = tuple(params.stiffness_n_m.ravel().tolist())  # (9,) row-major
         self._D = tuple(params.damping_n_s_m.ravel().tolist())  # (9,)
         self._M_inv = tuple(params.M_inv.ravel().tolist())  # (9,)
         self._project = params.project
         self._dt_max = params.max_stable_dt_s
+        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the step runs the kernel :func:`pliant.control.tick_kernels.
+        admittance_step` (the state is then an array)."""
+        return self._kernels is not None
+
+    def _refuse(self, dt: float) -> None:
+        """Raise the ParameterError of a ``dt`` outside (0, ``max_stable_dt_s``]."""
+        raise ParameterError(
+            f"dt must be in (0, {self._dt_max:.6g}] s for a stable admittance, got {dt!r}"
+        )
 
     def reset(self) -> None:
         """Zero the deviation: the compliant trajectory restarts on the attractor."""
+        if self._kernels is not None:
+            self._state = np.zeros(6)  # Δp (3,) [m], Δṗ (3,) [m/s]
+            return
         self._state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # Δp (3,) [m], Δṗ (3,) [m/s]
 
     @property
@@ -181,10 +198,14 @@ class TranslationalAdmittance:
             ``(ṗ_c, ṗ_d)``, 3 floats each [m/s]; the deviation after the step is in
             :attr:`delta_p` and :attr:`delta_pdot`.
         """
+        if self._kernels is not None:
+            out = np.empty(3)
+            d = np.array(direction, dtype=float)
+            self.advance_into(dt, np.array(f_world, dtype=float), d, v_d_m_s, out)
+            dx, dy, dz = d.tolist()
+            return tuple(out.tolist()), (v_d_m_s * dx, v_d_m_s * dy, v_d_m_s * dz)
         if not 0.0 < dt <= self._dt_max:
-            raise ParameterError(
-                f"dt must be in (0, {self._dt_max:.6g}] s for a stable admittance, got {dt!r}"
-            )
+            self._refuse(dt)
         fx, fy, fz = f_world
         dx, dy, dz = direction
         px, py, pz, vx, vy, vz = self._state
@@ -213,3 +234,29 @@ class TranslationalAdmittance:
         self._state = (px, py, pz, vx, vy, vz)
         ax, ay, az = v_d_m_s * dx, v_d_m_s * dy, v_d_m_s * dz
         return (ax + vx, ay + vy, az + vz), (ax, ay, az)
+
+    def advance_into(
+        self, dt: float, wrench: np.ndarray, direction: np.ndarray, v_d_m_s: float, out: np.ndarray
+    ) -> None:
+        """:meth:`advance` on arrays, for the operator's compiled tick: the force
+        ``wrench[:3]`` [N] (float64, ≥ 3 entries), the unit ``direction`` (3,); ṗ_c [m/s] into
+        ``out[:3]``. Either path (the reference through :meth:`advance`)."""
+        if self._kernels is None:
+            pdot_c, _ = self.advance(dt, wrench[:3].tolist(), direction.tolist(), v_d_m_s)
+            out[:3] = pdot_c
+            return
+        if not 0.0 < dt <= self._dt_max:
+            self._refuse(dt)
+        p = self.params
+        self._kernels.admittance_step(
+            dt,
+            wrench,
+            direction,
+            v_d_m_s,
+            p.stiffness_n_m,
+            p.damping_n_s_m,
+            p.M_inv,
+            self._project,
+            self._state,
+            out,
+        )

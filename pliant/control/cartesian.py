@@ -96,13 +96,16 @@ class CartesianController:
 
     Args:
         params: all parameters.
+        compiled: the operator's path (:class:`~pliant.control.operator.MechanismOperator`):
+            the numba kernels (True), the reference (False) or as ``PLIANT_KERNELS`` says
+            (None).
     """
 
-    def __init__(self, params: CartesianParams) -> None:
+    def __init__(self, params: CartesianParams, compiled: bool | None = None) -> None:
         if not isinstance(params, CartesianParams):
             raise ParameterError(f"params must be a CartesianParams, got {params!r}")
         self.params = params
-        self.operator = MechanismOperator(params.operator)
+        self.operator = MechanismOperator(params.operator, compiled)
         self.supervisor = Supervisor(params.supervisor)
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
@@ -157,8 +160,9 @@ class CartesianController:
         operator = self.operator
         if wrench_world is None:
             R = R_world_hand if self._sensor_is_hand else R_world_hand @ self._R_hand_sensor
-            wrench_world = operator.conditioner.step(dt, wrench_sensor, R)
-        op = operator.advance(dt, wrench_world, v_world_hand, p_world_hand)
+            op = operator.advance_sensor(dt, wrench_sensor, R, v_world_hand, p_world_hand)
+        else:
+            op = operator.advance(dt, wrench_world, v_world_hand, p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
         status = state.status  # RUNNING tested first: cheaper than the property, every tick
         if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:

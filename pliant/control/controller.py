@@ -36,7 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import inputs
+from pliant.control import inputs, paths
 from pliant.control.cartesian import CartesianController, CartesianParams
 from pliant.control.checks import ArrayLike
 from pliant.control.ik import IKSolution, WholeBodyIK
@@ -109,14 +109,21 @@ class WholeBodyController:
     Args:
         params: all parameters.
         kinematics: hand pose and Jacobian of the robot (any :class:`Kinematics`).
+        compiled: run the IK, the operator and the joint PD as numba kernels
+            (:mod:`pliant.control.kernels`, :mod:`pliant.control.tick_kernels`; True), as the
+            numpy reference (False), or as ``PLIANT_KERNELS`` says (None, numpy when unset;
+            :mod:`pliant.control.paths`).
     """
 
-    def __init__(self, params: ControllerParams, kinematics: Kinematics) -> None:
+    def __init__(
+        self, params: ControllerParams, kinematics: Kinematics, compiled: bool | None = None
+    ) -> None:
         if kinematics.n_joints != params.ik.n_joints:
             raise ParameterError(
                 f"kinematics has {kinematics.n_joints} joints, params.ik {params.ik.n_joints}"
             )
-        self.ik = WholeBodyIK(params.ik)
+        compiled = paths.chosen(compiled)
+        self.ik = WholeBodyIK(params.ik, compiled)
         self._detection_m = self.ik.detection_distance_m
         if self._detection_m is not None and not isinstance(kinematics, CollisionKinematics):
             raise ParameterError(
@@ -127,10 +134,10 @@ class WholeBodyController:
         self.kinematics = kinematics
         # Checked once: isinstance against a runtime Protocol costs microseconds per tick.
         self._point_kinematics = isinstance(kinematics, PointKinematics)
-        self.cartesian = CartesianController(params.cartesian)
+        self.cartesian = CartesianController(params.cartesian, compiled)
         self.operator = self.cartesian.operator
         self.supervisor = self.cartesian.supervisor
-        self.joint_pd = JointPD(params.joint_pd)
+        self.joint_pd = JointPD(params.joint_pd, compiled)
         self._n_base = params.ik.n_base
         self._n = params.ik.n_joints
         self._n_arm = self._n - self._n_base

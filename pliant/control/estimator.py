@@ -38,9 +38,13 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks, inputs, paths
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
+
+# The bits of tick_kernels.estimator_step's result (there as UPDATED, GREW, TRUSTED; here
+# without importing numba).
+_UPDATED, _GREW, _TRUSTED = 1, 2, 4
 
 #: Speed below which the paper variant cannot normalise ``ṗ_filt`` and holds ``d`` [m/s]: far
 #: below any real motion, it only guards the division of Sec. II-C against an exact zero.
@@ -87,16 +91,27 @@ class MovingAverage:
     updates and costs O(capacity) once per ``capacity`` samples.
     """
 
-    def __init__(self, params: MovingAverageParams) -> None:
+    def __init__(self, params: MovingAverageParams, compiled: bool | None = None) -> None:
         self.params = params
         self._window = params.window_s
         self._size = params.size
         self._initial_capacity = math.floor(params.window_s / params.nominal_dt_s + 0.5) + 1
+        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` runs the kernel :func:`pliant.control.tick_kernels.sma_step`."""
+        return self._kernels is not None
 
     def reset(self) -> None:
         """Empty the window."""
         capacity = self._initial_capacity
+        if self._kernels is not None:  # the same state in arrays (tick_kernels' layout)
+            self._ring = np.zeros((self._size + 1, 2 * capacity))  # rows dt, then v·dt
+            self._sums_array = np.zeros(self._size + 1)  # Σ dt, Σ v·dt
+            self._ints = np.array((0, 0, capacity), dtype=np.int64)  # head, count, capacity
+            return
         self._dts = [0.0] * capacity  # (capacity,) ring of sample periods [s]
         self._cols = [[0.0] * capacity for _ in range(self._size)]  # size × (capacity,) v·dt
         self._sums = [0.0] * self._size  # (size,) running Σ v·dt over the window
@@ -107,12 +122,18 @@ class MovingAverage:
     @property
     def count(self) -> int:
         """Number of samples in the window."""
-        return self._count
+        return self._count if self._kernels is None else int(self._ints[1])
 
     @property
     def duration_s(self) -> float:
         """Σ dt of the samples in the window [s]."""
-        return self._total
+        return self._total if self._kernels is None else float(self._sums_array[0])
+
+    def _grow(self) -> None:
+        """Compiled path: a buffer twice the ring's capacity (the kernel filled this one)."""
+        ring = np.zeros((self._size + 1, 2 * int(self._ints[2])))
+        ring[:, : self._ring.shape[1]] = self._ring
+        self._ring = ring
 
     def step(self, dt: float, value: Sequence[float] | np.ndarray) -> np.ndarray:
         """Add a sample and return the mean over the window.
@@ -133,6 +154,20 @@ class MovingAverage:
             values = value
             if len(values) != size:
                 raise ParameterError(f"value must have shape ({size},), got {len(values)} entries")
+        if self._kernels is not None:
+            mean = np.empty(size)
+            grew = self._kernels.sma_step(
+                dt,
+                np.array(values, dtype=float),
+                self._window,
+                self._ring,
+                self._sums_array,
+                self._ints,
+                mean,
+            )
+            if grew:
+                self._grow()
+            return mean
         dts = self._dts
         cols = self._cols
         sums = self._sums
@@ -384,11 +419,14 @@ class DirectionEstimator:
     State: the SMA window, the net displacement, the held direction and whether it is trusted.
     """
 
-    def __init__(self, params: DirectionEstimatorParams) -> None:
+    def __init__(self, params: DirectionEstimatorParams, compiled: bool | None = None) -> None:
         self.params = params
+        compiled = paths.chosen(compiled)
         self._sma = MovingAverage(
-            MovingAverageParams(params.window_s, size=3, nominal_dt_s=params.nominal_dt_s)
+            MovingAverageParams(params.window_s, size=3, nominal_dt_s=params.nominal_dt_s),
+            compiled,
         )
+        self._kernels = self._sma._kernels
         self._deadzone_sq = params.deadzone_m_s**2
         self._min_speed_sq = params.min_speed_m_s**2
         self._min_disp_sq = params.min_displacement_m**2
@@ -397,7 +435,26 @@ class DirectionEstimator:
         self._turn_rate = params.max_turn_rate_rad_s
         # Round-off margin: an estimate exactly max_turn_rad away (e.g. perpendicular) passes.
         self._min_dot = params.cos_max_turn - 1e-12
+        # The compiled path's constants (tick_kernels.estimator_step's layout)
+        self._constants = np.array(
+            (
+                params.window_s,
+                self._deadzone_sq,
+                self._min_speed_sq,
+                self._min_disp_sq,
+                float(self._reject),
+                float(self._reject_retreat),
+                self._turn_rate,
+                self._min_dot,
+            )
+        )
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` runs the kernel :func:`pliant.control.tick_kernels.
+        estimator_step`."""
+        return self._kernels is not None
 
     def reset(self, d0: ArrayLike | None = None) -> None:
         """Empty the SMA, zero the displacement and hold ``d0`` (default ``params.d0``).
@@ -412,10 +469,16 @@ class DirectionEstimator:
         self._gate_open = self._min_disp_sq == 0.0
         self._disp = [0.0, 0.0, 0.0]  # (3,) ∫ ṗ_m dt since reset [m]
         self._sma.reset()
+        if self._kernels is not None:  # displacement, held, trusted, gate open, scratch
+            self._state = np.zeros(11)
+            self._state[3:6] = direction
+            self._state[7] = float(self._gate_open)
 
     @property
     def displacement_m(self) -> np.ndarray:
         """Net displacement ``∫ ṗ_m dt`` since reset, world frame, shape (3,) [m]."""
+        if self._kernels is not None:
+            return self._state[:3].copy()
         return np.array(self._disp)
 
     def step(
@@ -443,6 +506,8 @@ class DirectionEstimator:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
         if type(v_world_hand) is not np.ndarray or v_world_hand.shape != (3,):  # the slow path
             v_world_hand = inputs.vector("v_world_hand", v_world_hand, 3, "m/s")
+        if self._kernels is not None:
+            return self._compiled_step(dt, v_world_hand)
         vx, vy, vz = v_world_hand.tolist()
         disp = self._disp
         disp[0] += vx * dt
@@ -474,6 +539,34 @@ class DirectionEstimator:
                     self._held = (ux, uy, uz)
                     self._trusted = True
         return DirectionEstimate(self._direction, v_filtered, self._trusted)
+
+    def _compiled_step(self, dt: float, v_world_hand: np.ndarray) -> DirectionEstimate:
+        """:meth:`step` through :func:`pliant.control.tick_kernels.estimator_step` (float64
+        (3,) velocity)."""
+        v_filtered = np.empty(3)
+        status = self._kernels.estimator_step(dt, v_world_hand, *self._kernel_state(), v_filtered)
+        direction, trusted = self._kernel_result(status)
+        return DirectionEstimate(direction, v_filtered, trusted)
+
+    def _kernel_state(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays of :func:`pliant.control.tick_kernels.estimator_step` (compiled path):
+        constants, the SMA's ring, sums and counters, the state; the kernel, alone or in the
+        operator's, updates them in place."""
+        sma = self._sma
+        return self._constants, sma._ring, sma._sums_array, sma._ints, self._state
+
+    def _kernel_result(self, status: int) -> tuple[np.ndarray, bool]:
+        """After the kernel returned ``status`` (its bits): the direction (the held array, or
+        a new read-only one) and whether it is trusted; the SMA's buffer grown if it filled."""
+        if status & _UPDATED:
+            direction = self._state[3:6].copy()
+            direction.setflags(write=False)
+            self._direction = direction
+        if status & _GREW:
+            self._sma._grow()
+        return self._direction, status & _TRUSTED != 0
 
 
 def _turned_towards(

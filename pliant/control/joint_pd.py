@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, paths
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError, PliantError
 
@@ -69,11 +69,20 @@ class JointPD:
     """PD tracking of the integrated reference ``q_d`` (Sec. II-B).
 
     State: ``q_d`` (n,), set by :meth:`reset` (required before the first :meth:`step`), and
-    the low-passed velocity ``qdot_filtered`` (n,).
+    the low-passed velocity ``qdot_filtered`` (n,); each step makes new arrays of both.
+
+    Args:
+        params: gains, limits and the velocity filter.
+        compiled: run the step as the numba kernel :func:`pliant.control.tick_kernels.
+            joint_pd_step` (True), as the numpy reference (False), or as ``PLIANT_KERNELS``
+            says (None; :mod:`pliant.control.paths`).
     """
 
-    def __init__(self, params: JointPDParams) -> None:
+    def __init__(self, params: JointPDParams, compiled: bool | None = None) -> None:
         self.params = params
+        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
+        # (4, n) P_j, D_j, −τ_max, τ_max: the compiled step's table
+        self._gains = np.array((params.p_gain, params.d_gain, params.torque_min, params.torque_max))
         self._p = params.p_gain
         self._d = params.d_gain
         self._tau_min = params.torque_min
@@ -131,10 +140,12 @@ class JointPD:
             raise ParameterError(f"dt must be a finite timestep > 0 s, got {dt!r}")
         if self._q_d is None:
             raise PliantError("JointPD.reset(q) must be called before step")
+        if self._cutoff_rad_s is not None and dt != self._alpha_dt:
+            self._alpha = 1.0 - math.exp(-self._cutoff_rad_s * dt)  # kept while dt is unchanged
+            self._alpha_dt = dt
+        if self._kernels is not None:
+            return self._compiled_step(dt, qdot_d, q, qdot, tau_ff)
         if self._cutoff_rad_s is not None:
-            if dt != self._alpha_dt:  # the filter gain of this dt, kept while dt is unchanged
-                self._alpha = 1.0 - math.exp(-self._cutoff_rad_s * dt)
-                self._alpha_dt = dt
             change = qdot - self.qdot_filtered
             change *= self._alpha
             qdot = self.qdot_filtered + change
@@ -151,4 +162,31 @@ class JointPD:
         tau += tau_ff
         np.maximum(tau, self._tau_min, out=tau)
         np.minimum(tau, self._tau_max, out=tau)
+        return tau
+
+    def _compiled_step(
+        self, dt: float, qdot_d: np.ndarray, q: np.ndarray, qdot: np.ndarray, tau_ff: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`step` through :func:`pliant.control.tick_kernels.joint_pd_step`."""
+        n = self.params.n_joints
+        q_d = np.empty(n)
+        tau = np.empty(n)
+        filtered = self._cutoff_rad_s is not None
+        qdot_filtered = np.empty(n) if filtered else self.qdot_filtered
+        self._kernels.joint_pd_step(
+            dt,
+            qdot_d,
+            q,
+            qdot,
+            tau_ff,
+            self._gains,
+            self._alpha if filtered else -1.0,
+            self._q_d,
+            self.qdot_filtered,
+            q_d,
+            qdot_filtered,
+            tau,
+        )
+        self._q_d = q_d
+        self.qdot_filtered = qdot_filtered
         return tau

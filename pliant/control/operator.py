@@ -18,10 +18,15 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks, inputs, paths
 from pliant.control.admittance import TranslationalAdmittance, TranslationalAdmittanceParams
 from pliant.control.checks import ArrayLike
-from pliant.control.estimator import DirectionSource
+from pliant.control.estimator import (
+    DirectionEstimate,
+    DirectionEstimator,
+    DirectionEstimatorParams,
+    DirectionSource,
+)
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
 from pliant.errors import ParameterError
@@ -91,15 +96,49 @@ class MechanismOperator:
 
     Stateful (filters, the SMA, the admittance deviation) but owns no robot: kinematics and
     sensors stay with the caller.
+
+    Args:
+        params: the operator's parameters.
+        compiled: run the estimator (the paper's, :class:`DirectionEstimatorParams`; another
+            direction source is built by its own ``build()``), the admittance and the
+            force-follow as the numba kernels of :mod:`pliant.control.tick_kernels` (True),
+            as the reference (False), or as ``PLIANT_KERNELS`` says (None;
+            :mod:`pliant.control.paths`).
     """
 
-    def __init__(self, params: OperatorParams) -> None:
+    def __init__(self, params: OperatorParams, compiled: bool | None = None) -> None:
         self.params = params
-        self.conditioner = WrenchConditioner(params.conditioning)
-        self.estimator: DirectionSource = params.estimator.build()
-        self.translation = TranslationalAdmittance(params.translation)
-        self.rotation = RotationalFollower(params.rotation)
+        compiled = paths.chosen(compiled)
+        self._kernels = paths.tick_kernels() if compiled else None
+        self.conditioner = WrenchConditioner(params.conditioning, compiled)
+        estimator = params.estimator
+        self.estimator: DirectionSource = (
+            DirectionEstimator(estimator, compiled)
+            if type(estimator) is DirectionEstimatorParams
+            else estimator.build()
+        )
+        self.translation = TranslationalAdmittance(params.translation, compiled)
+        self.rotation = RotationalFollower(params.rotation, compiled)
         self._v_d = params.v_d_m_s
+        # The compiled tick is one kernel over the blocks' state arrays (tick_kernels.
+        # operator_step; operator_tail for another direction source): their tables.
+        translation, rotation = params.translation, params.rotation
+        self._tables = np.array(
+            (
+                translation.stiffness_n_m,
+                translation.damping_n_s_m,
+                translation.M_inv,
+                rotation.damping_nm_s_rad,
+                rotation.M_inv,
+            )
+        )  # (5, 3, 3)
+        self._project = translation.project
+        self._fused = compiled and isinstance(self.estimator, DirectionEstimator)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the tick runs the kernels of :mod:`pliant.control.tick_kernels`."""
+        return self._kernels is not None
 
     @property
     def halted(self) -> bool:
@@ -161,8 +200,7 @@ class MechanismOperator:
         if not inputs.is_array(R_world_sensor, (3, 3)):
             R_world_sensor = inputs.array("R_world_sensor", R_world_sensor, (3, 3), "rotation")
         v_world_hand, p_world_hand = _hand(v_world_hand, p_world_hand)
-        wrench = self.conditioner.step(dt, wrench_sensor, R_world_sensor)
-        return self.advance(dt, wrench, v_world_hand, p_world_hand)
+        return self.advance_sensor(dt, wrench_sensor, R_world_sensor, v_world_hand, p_world_hand)
 
     def step_wrench(
         self,
@@ -206,6 +244,8 @@ class MechanismOperator:
         ``wrench`` is the array passed in."""
         f = wrench[:3]
         estimate = self.estimator.step(dt, v_world_hand, p_world_hand, f)
+        if self._kernels is not None:
+            return self._compiled_tail(dt, wrench, estimate)
         d = estimate.direction
         # Admittance and force-follow on Python floats: cheaper than numpy's per-call overhead
         # for 3-vectors, and the same operations, so the same bits.
@@ -224,6 +264,86 @@ class MechanismOperator:
             f_par,
             np.array((fx - f_par * dx, fy - f_par * dy, fz - f_par * dz)),
             self.translation.delta_p,
+            estimate.v_filtered,
+        )
+
+    def advance_sensor(
+        self,
+        dt: float,
+        wrench_sensor: np.ndarray,
+        R_world_sensor: np.ndarray,
+        v_world_hand: np.ndarray,
+        p_world_hand: np.ndarray | None,
+    ) -> OperatorOutput:
+        """:meth:`step` without the input checks, for the controllers' 1 kHz tick: float64
+        arrays of the shapes (6,), (3, 3), (3,) and (3,) or None, finite. On the compiled path
+        with the paper's estimator, one kernel (:func:`pliant.control.tick_kernels.
+        operator_step`)."""
+        if not self._fused:
+            wrench = self.conditioner.step(dt, wrench_sensor, R_world_sensor)
+            return self.advance(dt, wrench, v_world_hand, p_world_hand)
+        translation, rotation = self.translation, self.rotation
+        if not 0.0 < dt <= translation._dt_max:  # checked before any state changes
+            translation._refuse(dt)
+        if not dt < rotation._dt_max:
+            rotation._refuse(dt)
+        estimator = self.estimator
+        constants, ring, sums, ints, state = estimator._kernel_state()
+        out = np.empty(22)
+        status = self._kernels.operator_step(
+            dt,
+            wrench_sensor,
+            R_world_sensor,
+            v_world_hand,
+            self._v_d,
+            self.conditioner._state,
+            constants,
+            ring,
+            sums,
+            ints,
+            state,
+            self._tables,
+            self._project,
+            translation._state,
+            rotation._omega,
+            out,
+        )
+        direction, trusted = estimator._kernel_result(status)
+        return OperatorOutput(
+            out[6:12],
+            direction,
+            trusted,
+            out[0:6],
+            out.item(21),
+            out[12:15],
+            out[15:18],
+            out[18:21],
+        )
+
+    def _compiled_tail(
+        self, dt: float, wrench: np.ndarray, estimate: DirectionEstimate
+    ) -> OperatorOutput:
+        """:meth:`advance` after the estimate, through :func:`pliant.control.tick_kernels.
+        operator_tail`."""
+        translation, rotation = self.translation, self.rotation
+        if not 0.0 < dt <= translation._dt_max:
+            translation._refuse(dt)
+        if not dt < rotation._dt_max:
+            rotation._refuse(dt)
+        d = estimate.direction
+        out = np.empty(22)
+        out[:6] = wrench
+        self._kernels.operator_tail(
+            dt, d, self._v_d, self._tables, self._project, translation._state, rotation._omega, out
+        )
+        return OperatorOutput(
+            out[6:12],
+            d,
+            estimate.trusted,
+            wrench,
+            out.item(21),
+            out[12:15],
+            out[15:18],
             estimate.v_filtered,
         )
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks, inputs, paths
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -53,19 +53,33 @@ class RotationalFollowerParams:
 class RotationalFollower:
     """Eq. (4): measured moment → desired angular velocity ``ω_d`` (world frame).
 
-    The 1 kHz step works on Python floats (faster than numpy for 3-vectors).
+    The 1 kHz step works on Python floats (faster than numpy for 3-vectors), or with
+    ``compiled`` (:mod:`pliant.control.paths`) as a numba kernel on arrays.
     """
 
-    def __init__(self, params: RotationalFollowerParams) -> None:
+    def __init__(self, params: RotationalFollowerParams, compiled: bool | None = None) -> None:
         self.params = params
         self._M_inv = tuple(params.M_inv.ravel().tolist())  # (9,) row-major
         self._D = tuple(params.damping_nm_s_rad.ravel().tolist())  # (9,)
         self._dt_max = params.max_stable_dt_s
+        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the step runs the kernel :func:`pliant.control.tick_kernels.follower_step`
+        (ω_d is then held in an array)."""
+        return self._kernels is not None
+
+    def _refuse(self, dt: float) -> None:
+        """Raise the ParameterError of a ``dt`` outside (0, ``max_stable_dt_s``)."""
+        raise ParameterError(
+            f"dt must be in (0, {self._dt_max:.6g}) s for a stable follower, got {dt!r}"
+        )
 
     def reset(self) -> None:
         """Zero the angular velocity command."""
-        self._omega = (0.0, 0.0, 0.0)
+        self._omega = (0.0, 0.0, 0.0) if self._kernels is None else np.zeros(3)
 
     @property
     def omega(self) -> np.ndarray:
@@ -87,10 +101,12 @@ class RotationalFollower:
 
     def advance(self, dt: float, m_world: Sequence[float]) -> tuple[float, float, float]:
         """:meth:`step` on Python floats (the moment as 3 floats [N·m]): ω_d, 3 floats [rad/s]."""
+        if self._kernels is not None:
+            out = np.empty(6)
+            self.advance_into(dt, np.r_[0.0, 0.0, 0.0, np.array(m_world, dtype=float)], out)
+            return tuple(out[3:].tolist())
         if not 0.0 < dt < self._dt_max:
-            raise ParameterError(
-                f"dt must be in (0, {self._dt_max:.6g}) s for a stable follower, got {dt!r}"
-            )
+            self._refuse(dt)
         mx, my, mz = m_world
         wx, wy, wz = self._omega
         e0, e1, e2, e3, e4, e5, e6, e7, e8 = self._D
@@ -104,3 +120,15 @@ class RotationalFollower:
             wz + dt * (m6 * rx + m7 * ry + m8 * rz),
         )
         return omega
+
+    def advance_into(self, dt: float, wrench: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`advance` on arrays, for the operator's compiled tick: the moment
+        ``wrench[3:6]`` [N·m] (float64 (6,)); ω_d [rad/s] into ``out[3:6]``. Either path (the
+        reference through :meth:`advance`)."""
+        if self._kernels is None:
+            out[3:6] = self.advance(dt, wrench[3:6].tolist())
+            return
+        if not 0.0 < dt < self._dt_max:
+            self._refuse(dt)
+        p = self.params
+        self._kernels.follower_step(dt, wrench, p.damping_nm_s_rad, p.M_inv, self._omega, out)

@@ -18,7 +18,8 @@ or none) and a norm deadband on ``f`` and on ``m`` that shrinks the vector,
 input.
 
 The arithmetic is done in sensor coordinates and rotated once at the end (``R (a × b) =
-Ra × Rb``), with scalar math: :meth:`WrenchConditioner.step` runs at 1 kHz.
+Ra × Rb``), with scalar math: :meth:`WrenchConditioner.step` runs at 1 kHz (or, with
+``compiled``, :mod:`pliant.control.paths`, as the numba kernel of the same arithmetic).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks, inputs, paths
 from pliant.control.checks import ArrayLike
 from pliant.errors import ParameterError
 
@@ -96,8 +97,9 @@ class WrenchConditioner:
     :meth:`reset`).
     """
 
-    def __init__(self, params: WrenchConditioningParams) -> None:
+    def __init__(self, params: WrenchConditioningParams, compiled: bool | None = None) -> None:
         self.params = params
+        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
         w = params.tool_mass_kg * params.gravity_world_m_s2  # (3,) tool weight, world [N]
         self._weight_world: tuple[float, float, float] = tuple(w.tolist())
         self._com: tuple[float, float, float] = tuple(params.tool_com_sensor_m.tolist())
@@ -111,6 +113,21 @@ class WrenchConditioner:
         self._filtered: list[float] | None = None  # (6,) low-pass state, world frame
         self._alpha_dt = math.nan  # the dt of self._alpha (NaN: none yet)
         self._alpha = 0.0  # low-pass gain 1 − exp(−ω_c dt)
+        if self._kernels is not None:  # the same state in one array: tick_kernels' layout
+            self._state = np.zeros(27)
+            self._state[6:15] = (*self._weight_world, *self._com, *self._grasp)
+            self._state[15:19] = (
+                -1.0 if self._omega_c is None else self._omega_c,
+                self._df,
+                self._dm,
+                math.nan,
+            )
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` runs the kernel :func:`pliant.control.tick_kernels.
+        condition_step`."""
+        return self._kernels is not None
 
     @property
     def bias(self) -> np.ndarray:
@@ -120,6 +137,8 @@ class WrenchConditioner:
     @property
     def filter_state(self) -> np.ndarray | None:
         """The low-pass output of the last step, (6,) world frame; None before the first step."""
+        if self._kernels is not None:
+            return self._state[21:27].copy() if self._state[20] else None
         return None if self._filtered is None else np.array(self._filtered)
 
     def predicted_tool_wrench(self, R_world_sensor: np.ndarray) -> np.ndarray:
@@ -145,11 +164,14 @@ class WrenchConditioner:
         """
         reading = checks.vector("wrench_sensor", wrench_sensor, 6)
         self._bias = tuple((reading - self.predicted_tool_wrench(R_world_sensor)).tolist())
-        self._filtered = None
+        self.reset()
 
     def reset(self) -> None:
         """Empty the low-pass state (the next step re-initialises it); the bias is kept."""
         self._filtered = None
+        if self._kernels is not None:
+            self._state[:6] = self._bias
+            self._state[20] = 0.0
 
     def step(self, dt: float, wrench_sensor: np.ndarray, R_world_sensor: np.ndarray) -> np.ndarray:
         """Condition one reading.
@@ -170,9 +192,13 @@ class WrenchConditioner:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
         if type(wrench_sensor) is not np.ndarray or wrench_sensor.shape != (6,):  # slow path
             wrench_sensor = inputs.vector("wrench_sensor", wrench_sensor, 6, "N, N·m")
-        fx, fy, fz, mx, my, mz = wrench_sensor.tolist()
         if type(R_world_sensor) is not np.ndarray or R_world_sensor.shape != (3, 3):
             R_world_sensor = inputs.array("R_world_sensor", R_world_sensor, (3, 3), "rotation")
+        if self._kernels is not None:
+            h = np.empty(6)
+            self._kernels.condition_step(dt, wrench_sensor, R_world_sensor, self._state, h)
+            return h
+        fx, fy, fz, mx, my, mz = wrench_sensor.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_world_sensor.tolist()
         bfx, bfy, bfz, bmx, bmy, bmz = self._bias
         wx, wy, wz = self._weight_world

@@ -53,8 +53,9 @@ class BoundingSpheres:
 
     A pair left out is farther apart than that distance, so measuring only the pairs
     :meth:`within` gives is measuring all of them and dropping those at the query distance:
-    one numpy pass instead of a Python call per pair. A pair with a plane (no bounding
-    sphere) is always given.
+    one numpy pass instead of a Python call per pair. A pair of a plane of the world body (a
+    floor: fixed, a half-space) and another geom is tested by that geom's bounding sphere
+    against the half-space; a pair with any other plane (no bounding sphere) is always given.
 
     Args:
         model: the compiled model of the geoms.
@@ -65,10 +66,27 @@ class BoundingSpheres:
         ids = np.array(pairs, dtype=np.intp).reshape(-1, 2)
         self._first = ids[:, 0].copy()
         self._second = ids[:, 1].copy()
-        plane = (model.geom_type[ids] == mujoco.mjtGeom.mjGEOM_PLANE).any(axis=1)
-        self._reach = np.where(plane, np.inf, model.geom_rbound[ids].sum(axis=1))  # (P,) [m]
-        self._distance_m = math.nan  # the last query distance, and its squared limits (P,)
-        self._limit_sq = self._reach
+        plane = model.geom_type[ids] == mujoco.mjtGeom.mjGEOM_PLANE  # (P, 2)
+        self._reach = np.where(plane.any(axis=1), np.inf, model.geom_rbound[ids].sum(axis=1))
+        # Pairs of one fixed plane (the world body's: geom_pos and geom_quat are its pose)
+        # and a geom, plane by plane: the plane's normal (3,), the pairs' indices (k,), their
+        # other geoms (k,) and the height above the plane's origin at which the other geom's
+        # bounding sphere touches it (k,) [m].
+        fixed = plane & (model.geom_bodyid[ids] == 0)
+        rows = np.flatnonzero(fixed.any(axis=1) & (plane.sum(axis=1) == 1))
+        plane_geoms = np.where(fixed[rows, 0], ids[rows, 0], ids[rows, 1])
+        others = np.where(fixed[rows, 0], ids[rows, 1], ids[rows, 0])
+        self._planes = []
+        rotation = np.empty(9)
+        for geom in sorted(set(plane_geoms.tolist())):
+            mujoco.mju_quat2Mat(rotation, model.geom_quat[geom])
+            normal = rotation[2::3].copy()
+            mine = plane_geoms == geom
+            touch = float(normal @ model.geom_pos[geom]) + model.geom_rbound[others[mine]]
+            self._planes.append((normal, rows[mine], others[mine], touch))
+        self._distance_m = math.nan  # the last query distance, and its limits
+        self._limit_sq = self._reach  # (P,) squared, of the centres' distance
+        self._plane_limits = [touch for *_, touch in self._planes]  # (k,) of the heights
 
     def within(self, data: mujoco.MjData, distance_m: float) -> list[int]:
         """The indices of the pairs whose bounding spheres in ``data`` (after its kinematics)
@@ -76,11 +94,17 @@ class BoundingSpheres:
         if distance_m != self._distance_m:
             self._distance_m = distance_m
             self._limit_sq = np.square(self._reach + (distance_m + SPHERE_SLACK_M))
+            slack = distance_m + SPHERE_SLACK_M
+            self._plane_limits = [touch + slack for *_, touch in self._planes]
         centres = data.geom_xpos
         apart = centres.take(self._first, axis=0) - centres.take(self._second, axis=0)  # (P, 3)
         apart *= apart
         # squared centre distances as a product with (1, 1, 1): cheaper than einsum or sum()
-        return (apart.dot(_ONES_3) < self._limit_sq).nonzero()[0].tolist()
+        near = apart.dot(_ONES_3) < self._limit_sq
+        for (normal, rows, others, _), limit in zip(self._planes, self._plane_limits, strict=True):
+            # every geom's centre above the plane along its normal: one product
+            near[rows] = centres.dot(normal).take(others) < limit
+        return near.nonzero()[0].tolist()
 
 
 class MujocoKinematics:
