@@ -96,6 +96,12 @@ class JointPD:
         self.qdot_filtered = np.zeros(params.n_joints)
 
     @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` runs the kernel :func:`pliant.control.tick_kernels.
+        joint_pd_step`."""
+        return self._kernels is not None
+
+    @property
     def q_d(self) -> np.ndarray:
         """The joint reference ``q_d``, shape (n,) [rad; m for base x, y]."""
         if self._q_d is None:
