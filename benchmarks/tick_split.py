@@ -95,6 +95,7 @@ def instrument() -> None:
         wrap(c.supervisor, "check_inputs", "  supervisor.check_inputs")
         wrap(c.cartesian, "advance", "  cartesian.advance")
         wrap(c.operator.conditioner, "step", "    wrench conditioner")
+        wrap(c.operator, "advance_sensor", "    operator.advance_sensor")
         wrap(c.operator, "advance", "    operator.advance")
         wrap(c.operator.estimator, "step", "      estimator")
         wrap(c.operator.translation, "advance", "      admittance")
@@ -133,6 +134,7 @@ ORDER = (
     "controller.step",
     "  supervisor.check_inputs",
     "  cartesian.advance",
+    "    operator.advance_sensor",
     "    wrench conditioner",
     "    operator.advance",
     "      estimator",

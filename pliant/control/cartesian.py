@@ -96,9 +96,9 @@ class CartesianController:
 
     Args:
         params: all parameters.
-        compiled: the operator's path (:class:`~pliant.control.operator.MechanismOperator`):
-            the numba kernels (True), the reference (False) or as ``PLIANT_KERNELS`` says
-            (None).
+        compiled: the path of the operator and the supervisor's checks
+            (:class:`~pliant.control.operator.MechanismOperator`, :class:`Supervisor`): the
+            numba kernels (True), the reference (False) or as ``PLIANT_KERNELS`` says (None).
     """
 
     def __init__(self, params: CartesianParams, compiled: bool | None = None) -> None:
@@ -106,7 +106,7 @@ class CartesianController:
             raise ParameterError(f"params must be a CartesianParams, got {params!r}")
         self.params = params
         self.operator = MechanismOperator(params.operator, compiled)
-        self.supervisor = Supervisor(params.supervisor)
+        self.supervisor = Supervisor(params.supervisor, compiled)
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
         self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))

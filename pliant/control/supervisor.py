@@ -37,7 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliant.control import checks
+from pliant.control import checks, paths
 from pliant.errors import ParameterError
 
 
@@ -172,10 +172,20 @@ class SupervisorState(NamedTuple):
 
 
 class Supervisor:
-    """Per-tick safety and goal checks; a stop latches until :meth:`reset`."""
+    """Per-tick safety and goal checks; a stop latches until :meth:`reset`.
 
-    def __init__(self, params: SupervisorParams) -> None:
+    Args:
+        params: limits, goal, stall and input checks.
+        compiled: test the inputs and the outputs of a tick with the numba kernels
+            :func:`pliant.control.tick_kernels.inputs_pass` and :func:`~pliant.control.
+            tick_kernels.outputs_pass` (True; a tick they do not pass goes through the
+            reference, for its verdict and message), as the reference (False), or as
+            ``PLIANT_KERNELS`` says (None; :mod:`pliant.control.paths`).
+    """
+
+    def __init__(self, params: SupervisorParams, compiled: bool | None = None) -> None:
         self.params = params
+        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
         inf = math.inf  # a check that is off compares with inf: no branch per tick
         self._force_range = inf if params.force_range_n is None else params.force_range_n
         self._torque_range = inf if params.torque_range_nm is None else params.torque_range_nm
@@ -185,7 +195,27 @@ class Supervisor:
         self._max_repeats = inf if repeats is None else repeats
         speed = params.joint_speed_range
         self._joint_speed = inf if speed is None else speed
+        self._limits = np.array(  # the compiled input check's (tick_kernels.inputs_pass)
+            (
+                params.max_dt_s,
+                self._joint_speed,
+                self._force_range,
+                self._torque_range,
+                self._force_step,
+                self._torque_step,
+                self._max_repeats,
+                params.max_input_age_s,
+            ),
+            dtype=float,
+        )
+        self._last = np.zeros(8)  # ... and its state: the last reading, if any, its repeats
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the input and output checks run the kernels of
+        :mod:`pliant.control.tick_kernels`."""
+        return self._kernels is not None
 
     def reset(self, wrench_sensor: np.ndarray | None = None) -> None:
         """Back to running, path length and stall timer at zero.
@@ -211,6 +241,13 @@ class Supervisor:
         self._last_reading: list[float] | None = last  # (6,) the previous raw F/T reading
         self._repeats = 0  # how many times in a row it came unchanged
         self._state = SupervisorState(Status.RUNNING, "", 0.0)
+        self._store_last()
+
+    def _store_last(self) -> None:
+        """The compiled path's copy of the last reading and its repeats, from the reference's."""
+        last = self._last_reading
+        self._last[:6] = 0.0 if last is None else last
+        self._last[6:] = (last is not None, self._repeats)
 
     @property
     def state(self) -> SupervisorState:
@@ -285,6 +322,31 @@ class Supervisor:
         status = self._state.status
         if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
             return self._state
+        if self._kernels is None:
+            return self._checked_inputs(dt, input_age_s, wrench_sensor, q, qdot, tau_ff, hand)
+        last = self._last
+        if self._kernels.inputs_pass(
+            dt, input_age_s, wrench_sensor, q, qdot, tau_ff, self._limits, last
+        ):
+            return self._state
+        # Not passed: the reference's verdict and message, on the reference's state.
+        self._last_reading = last[:6].tolist() if last[6] else None
+        self._repeats = int(last[7])
+        state = self._checked_inputs(dt, input_age_s, wrench_sensor, q, qdot, tau_ff, hand)
+        self._store_last()
+        return state
+
+    def _checked_inputs(
+        self,
+        dt: float,
+        input_age_s: float,
+        wrench_sensor: np.ndarray,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        tau_ff: np.ndarray,
+        hand: bool,
+    ) -> SupervisorState:
+        """:meth:`check_inputs` after the latched stop (the reference)."""
         p = self.params
         if not 0.0 < dt <= p.max_dt_s:  # NaN and inf too
             return self._stop(
@@ -374,8 +436,10 @@ class Supervisor:
         status = self._state.status
         if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
             return self._state
-        total = sum(twist.tolist()) + sum(qdot_d.tolist()) + sum(tau.tolist())
-        if math.isfinite(total):
+        if self._kernels is not None:
+            if self._kernels.outputs_pass(twist, qdot_d, tau):
+                return self._state
+        elif math.isfinite(sum(twist.tolist()) + sum(qdot_d.tolist()) + sum(tau.tolist())):
             return self._state
         bad = [
             name

@@ -32,6 +32,7 @@ from pliant.control.joint_pd import JointPD, JointPDParams
 from pliant.control.operator import MechanismOperator, OperatorParams
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.strategies import FixedDirectionParams
+from pliant.control.supervisor import Supervisor, SupervisorParams
 from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
 from pliant.errors import ParameterError
 
@@ -275,6 +276,71 @@ def test_the_joint_pd_kernel_is_the_joint_pd(n, cutoff, seed, ticks):
         assert np.all(np.abs(a[~np.isnan(a)]) <= params.torque_max[~np.isnan(a)])
         assert_close(compiled.q_d, reference.q_d)
         assert_close(compiled.qdot_filtered, reference.qdot_filtered)
+
+
+FAULTS = ("none", "nan", "dt", "age", "speed", "force", "moment", "jump", "frozen", "stale")
+
+
+def _faulty(kind: str, rng: np.random.Generator, last: np.ndarray) -> tuple:
+    """One tick's supervisor inputs (dt, age, reading, q, qdot, tau_ff) with one fault."""
+    dt, age = 1e-3, 0.0
+    reading = last + rng.normal(0.0, 1.0, 6)
+    q, qdot, tau_ff = rng.normal(size=10), rng.normal(size=10), rng.normal(size=7)
+    if kind == "nan":
+        (reading, q, qdot, tau_ff)[rng.integers(4)][0] = math.nan
+    elif kind == "dt":
+        dt = float(rng.choice([0.0, -1e-3, 0.02, math.inf]))
+    elif kind == "age":
+        age = -1e-3
+    elif kind == "speed":
+        qdot[rng.integers(10)] = 20.0 * rng.choice([-1.0, 1.0])
+    elif kind == "force":
+        reading[rng.integers(3)] = 500.0
+    elif kind == "moment":
+        reading[3 + rng.integers(3)] = -50.0
+    elif kind == "jump":
+        reading[rng.integers(6)] += 60.0
+    elif kind == "frozen":
+        reading = last.copy()
+    elif kind == "stale":
+        age = 0.01
+    return dt, age, reading, q, qdot, tau_ff
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.integers(0, 10_000),
+    st.lists(st.sampled_from(FAULTS), min_size=1, max_size=30),
+    st.sampled_from((None, 2)),
+    st.booleans(),
+)
+def test_the_supervisor_kernels_are_its_checks(seed, faults, repeats, compliant):
+    """Every verdict and reason agree: passing ticks go through the kernel, the others
+    through the reference on the same state (a frozen stream needs three repeats)."""
+    params = SupervisorParams(max_repeated_readings=repeats)
+    compiled, reference = both(lambda c: Supervisor(params, compiled=c))
+    rng = np.random.default_rng(seed)
+    last = rng.normal(0.0, 5.0, 6)
+    for block in (compiled, reference):
+        block.reset(last)
+        if compliant:  # a compliant stop: the input checks still run
+            block.step(DT, np.array([100.0, 0, 0, 0, 0, 0]), np.zeros(3))
+    for kind in faults:
+        for _ in range(3 if kind == "frozen" else 1):
+            args = _faulty(kind, rng, last)
+            latched = compiled.state.status.value.endswith(("input", "output"))
+            passes = tick_kernels.inputs_pass(*args, compiled._limits, compiled._last.copy())
+            before = reference.state
+            a, b = compiled.check_inputs(*args), reference.check_inputs(*args)
+            assert a == b
+            if not latched:  # the kernel passes exactly the ticks the reference passes
+                assert passes == (b is before)
+            if kind != "frozen":
+                last = args[2]
+        outputs = (rng.normal(size=6), rng.normal(size=10), rng.normal(size=7))
+        if kind == "nan":
+            outputs[rng.integers(3)][-1] = math.inf
+        assert compiled.check_outputs(*outputs) == reference.check_outputs(*outputs)
 
 
 def test_the_environment_chooses_the_path_of_every_block(monkeypatch):
