@@ -50,7 +50,7 @@ BASELINE = Path(__file__).with_name("baseline.json")
 
 @contextlib.contextmanager
 def kernels_environment(compiled: bool) -> Iterator[None]:
-    """Inside the block, ``PLIANT_KERNELS`` picks the compiled IK or the numpy one: a
+    """Inside the block, ``PLIANT_KERNELS`` picks the compiled path or the numpy one: a
     controller built there (by the caller or by ``run_trial``) takes that path."""
     saved = os.environ.get(KERNELS_ENV)
     os.environ[KERNELS_ENV] = "numba" if compiled else "numpy"
@@ -93,9 +93,9 @@ def reference_workload_us(repeats: int = 20000) -> float:
 def gated_controller(
     world: World, v_d: float, compiled: bool
 ) -> tuple[WholeBodyController, MujocoKinematics, np.ndarray]:
-    """The gated method's controller on ``world`` at ``v_d`` [m/s], reset, with the IK on the
-    compiled path or not (``PLIANT_KERNELS`` while it is built); its kinematics and the
-    handle's initial tangent (3,)."""
+    """The gated method's controller on ``world`` at ``v_d`` [m/s], reset, on the compiled
+    path or not (``PLIANT_KERNELS`` while it is built); its kinematics and the handle's
+    initial tangent (3,)."""
     t0 = world.truth().mechanism.t_world_handle
     d0 = initial_direction(t0, math.pi / 4, 0.0)
     params = controller_params(world.model, v_d, METHODS["gated"].direction(v_d, 0.5, d0))

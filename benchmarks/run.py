@@ -11,13 +11,14 @@ Three figures (issue 5), all on one core of the machine it runs on:
   the drawer presets once each at v_d = 0.03 m/s, total simulated time over total wall time.
   Target: ≥ 15.
 - **trials per minute**: the same trials, one process.
-- **the compiled IK** (issue 11): the tick, its ratio to one bare ``mj_step`` of the same
+- **the compiled path** (issue 11): the tick, its ratio to one bare ``mj_step`` of the same
   world (``tick_over_mj_step``, target ≤ 1.5; :func:`control_step.mj_step_latencies_us`) and
-  the real-time factor with the IK on the numpy and on the numba path, and the IK alone on
+  the real-time factor with the tick on the numpy and on the numba path (``PLIANT_KERNELS``:
+  the IK, the operator, the joint PD and the supervisor's checks), and the IK alone on
   both paths over recorded closed-loop ticks, their largest difference, and mink's
   ``solve_ik`` over it (``mink_over_ik``, target ≥ 10; mink from the extra ``pliant[bench]``,
-  None without it): :mod:`ik_step`. The first compiled IK of a run loads its kernels from
-  numba's cache (or compiles them, once per machine), outside the timed ticks.
+  None without it): :mod:`ik_step`. The first compiled controller of a run loads its kernels
+  from numba's cache (or compiles them, once per machine), outside the timed ticks.
 
 Usage::
 
@@ -61,8 +62,8 @@ CHECKED = ("tick_median_over_reference", "loop_tick_over_reference")
 
 
 def closed_loop(compiled: bool = False) -> dict[str, Any]:
-    """Run the benchmark trials with the IK on the numpy or the compiled path; real-time
-    factor, trials per minute and each trial's times."""
+    """Run the benchmark trials on the numpy or the compiled path; real-time factor, trials
+    per minute and each trial's times."""
     trials = []
     started = time.perf_counter()
     for name in TRIAL_PRESETS:
@@ -98,7 +99,7 @@ def _abba(
 def measure(ticks: int) -> dict[str, Any]:
     """Every figure of the table, the reference workload and the ratios to it."""
     reference_before = control_step.reference_workload_us()
-    # Each on the numpy and the compiled IK, in the order numpy, numba, numba, numpy, so that a
+    # Each on the numpy and the compiled path, in the order numpy, numba, numba, numpy, so that a
     # change of the machine's load falls on both paths alike.
     alone, alone_numba = _abba(control_step.tick_latencies_us, ticks // 2)
     in_loop, in_loop_numba = _abba(control_step.in_loop_latencies_us, ticks // 2)
@@ -162,7 +163,7 @@ def _table(result: dict[str, Any]) -> str:
         ("tick median / ref", f"{result['tick_median_over_reference']:.2f}", ""),
         ("tick p99 / ref", f"{result['tick_p99_over_reference']:.2f}", ""),
         ("loop tick / ref", f"{result['loop_tick_over_reference']:.2f}", ""),
-        ("compiled IK (numba):", "", ""),
+        ("compiled path (numba):", "", ""),
         ("  control tick median", f"{result['control_tick_median_us_numba']:.1f} µs", ""),
         ("  in the loop, median", f"{result['control_tick_in_loop_median_us_numba']:.1f} µs", ""),
         ("  real-time factor", f"{result['realtime_factor_numba']:.2f}", ""),

@@ -51,7 +51,9 @@ def timed(name: str, function: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def wrap(obj: Any, attribute: str, name: str) -> None:
-    setattr(obj, attribute, timed(name, getattr(obj, attribute)))
+    """Time ``obj.attribute`` as ``name`` (if it has one: an older tree may not)."""
+    if hasattr(obj, attribute):
+        setattr(obj, attribute, timed(name, getattr(obj, attribute)))
 
 
 class _TimedMujoco:

@@ -1,7 +1,9 @@
 """The method of Lutscher et al. (ICRA 2010), hardware-agnostic: numpy only, no simulator.
 
-The whole-body IK's tick can run as numba kernels (:mod:`pliant.control.kernels`, extra
-``pliant[fast]``), opt-in by ``PLIANT_KERNELS=numba``; numba is imported only then.
+The tick can run as numba kernels (the IK: :mod:`pliant.control.kernels`; the estimate,
+conditioning, eq. 1–4, joint PD and the supervisor's checks: :mod:`pliant.control.tick_kernels`;
+extra ``pliant[fast]``), opt-in by ``PLIANT_KERNELS=numba`` or ``compiled=True``
+(:mod:`pliant.control.paths`); numba is imported only then.
 
 Blocks, in the order of the data flow (``docs/controller.md``):
 
@@ -37,8 +39,6 @@ from pliant.control.estimator import (
     DirectionEstimator,
     DirectionEstimatorParams,
     DirectionSource,
-    MovingAverage,
-    MovingAverageParams,
 )
 from pliant.control.ik import IKSolution, WholeBodyIK
 from pliant.control.ik_params import WholeBodyIKParams
@@ -64,6 +64,7 @@ from pliant.control.operator import (
     OperatorParams,
 )
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
+from pliant.control.sma import MovingAverage, MovingAverageParams
 from pliant.control.strategies import (
     FixedDirectionParams,
     ForceAdaptiveDirectionParams,

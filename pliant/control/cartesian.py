@@ -158,11 +158,15 @@ class CartesianController:
         the inputs usable (:class:`~pliant.control.controller.WholeBodyController`); float64
         arrays of the shapes of :meth:`step`, exactly one of the two wrenches given."""
         operator = self.operator
-        if wrench_world is None:
-            R = R_world_hand if self._sensor_is_hand else R_world_hand @ self._R_hand_sensor
-            op = operator.advance_sensor(dt, wrench_sensor, R, v_world_hand, p_world_hand)
-        else:
+        if wrench_world is not None:
             op = operator.advance(dt, wrench_world, v_world_hand, p_world_hand)
+        else:
+            R = R_world_hand if self._sensor_is_hand else R_world_hand @ self._R_hand_sensor
+            if operator.fused:  # one kernel from the raw reading on
+                op = operator.advance_sensor(dt, wrench_sensor, R, v_world_hand, p_world_hand)
+            else:
+                wrench = operator.conditioner.step(dt, wrench_sensor, R)
+                op = operator.advance(dt, wrench, v_world_hand, p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
         status = state.status  # RUNNING tested first: cheaper than the property, every tick
         if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:

@@ -104,6 +104,10 @@ class MechanismOperator:
             force-follow as the numba kernels of :mod:`pliant.control.tick_kernels` (True),
             as the reference (False), or as ``PLIANT_KERNELS`` says (None;
             :mod:`pliant.control.paths`).
+
+    Attributes:
+        fused: whether :meth:`advance_sensor` is one kernel (the compiled path with the paper's
+            estimator: :func:`pliant.control.tick_kernels.operator_step`).
     """
 
     def __init__(self, params: OperatorParams, compiled: bool | None = None) -> None:
@@ -133,7 +137,8 @@ class MechanismOperator:
             )
         )  # (5, 3, 3)
         self._project = translation.project
-        self._fused = compiled and isinstance(self.estimator, DirectionEstimator)
+        estimator = self.estimator
+        self.fused = compiled and isinstance(estimator, DirectionEstimator) and estimator.compiled
 
     @property
     def compiled(self) -> bool:
@@ -279,7 +284,7 @@ class MechanismOperator:
         arrays of the shapes (6,), (3, 3), (3,) and (3,) or None, finite. On the compiled path
         with the paper's estimator, one kernel (:func:`pliant.control.tick_kernels.
         operator_step`)."""
-        if not self._fused:
+        if not self.fused:
             wrench = self.conditioner.step(dt, wrench_sensor, R_world_sensor)
             return self.advance(dt, wrench, v_world_hand, p_world_hand)
         translation, rotation = self.translation, self.rotation

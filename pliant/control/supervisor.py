@@ -177,15 +177,15 @@ class Supervisor:
     Args:
         params: limits, goal, stall and input checks.
         compiled: test the inputs and the outputs of a tick with the numba kernels
-            :func:`pliant.control.tick_kernels.inputs_pass` and :func:`~pliant.control.
-            tick_kernels.outputs_pass` (True; a tick they do not pass goes through the
+            :func:`pliant.control.check_kernels.inputs_pass` and :func:`~pliant.control.
+            check_kernels.outputs_pass` (True; a tick they do not pass goes through the
             reference, for its verdict and message), as the reference (False), or as
             ``PLIANT_KERNELS`` says (None; :mod:`pliant.control.paths`).
     """
 
     def __init__(self, params: SupervisorParams, compiled: bool | None = None) -> None:
         self.params = params
-        self._kernels = paths.tick_kernels() if paths.chosen(compiled) else None
+        self._kernels = paths.check_kernels() if paths.chosen(compiled) else None
         inf = math.inf  # a check that is off compares with inf: no branch per tick
         self._force_range = inf if params.force_range_n is None else params.force_range_n
         self._torque_range = inf if params.torque_range_nm is None else params.torque_range_nm
@@ -195,7 +195,7 @@ class Supervisor:
         self._max_repeats = inf if repeats is None else repeats
         speed = params.joint_speed_range
         self._joint_speed = inf if speed is None else speed
-        self._limits = np.array(  # the compiled input check's (tick_kernels.inputs_pass)
+        self._limits = np.array(  # the compiled input check's (check_kernels.inputs_pass)
             (
                 params.max_dt_s,
                 self._joint_speed,
@@ -214,7 +214,7 @@ class Supervisor:
     @property
     def compiled(self) -> bool:
         """Whether the input and output checks run the kernels of
-        :mod:`pliant.control.tick_kernels`."""
+        :mod:`pliant.control.check_kernels`."""
         return self._kernels is not None
 
     def reset(self, wrench_sensor: np.ndarray | None = None) -> None:
@@ -244,10 +244,12 @@ class Supervisor:
         self._store_last()
 
     def _store_last(self) -> None:
-        """The compiled path's copy of the last reading and its repeats, from the reference's."""
+        """The compiled path's copy of the last reading and its repeats, from the reference's
+        (after a reset, or a tick the reference checked)."""
         last = self._last_reading
         self._last[:6] = 0.0 if last is None else last
         self._last[6:] = (last is not None, self._repeats)
+        self._reference_ran = False
 
     @property
     def state(self) -> SupervisorState:
@@ -322,31 +324,18 @@ class Supervisor:
         status = self._state.status
         if status is not Status.RUNNING and status not in _COMPLIANT_STOPS:
             return self._state
-        if self._kernels is None:
-            return self._checked_inputs(dt, input_age_s, wrench_sensor, q, qdot, tau_ff, hand)
-        last = self._last
-        if self._kernels.inputs_pass(
-            dt, input_age_s, wrench_sensor, q, qdot, tau_ff, self._limits, last
-        ):
-            return self._state
-        # Not passed: the reference's verdict and message, on the reference's state.
-        self._last_reading = last[:6].tolist() if last[6] else None
-        self._repeats = int(last[7])
-        state = self._checked_inputs(dt, input_age_s, wrench_sensor, q, qdot, tau_ff, hand)
-        self._store_last()
-        return state
-
-    def _checked_inputs(
-        self,
-        dt: float,
-        input_age_s: float,
-        wrench_sensor: np.ndarray,
-        q: np.ndarray,
-        qdot: np.ndarray,
-        tau_ff: np.ndarray,
-        hand: bool,
-    ) -> SupervisorState:
-        """:meth:`check_inputs` after the latched stop (the reference)."""
+        if self._kernels is not None:
+            last = self._last
+            if self._reference_ran:  # the reference's state is the newer
+                self._store_last()
+            if self._kernels.inputs_pass(
+                dt, input_age_s, wrench_sensor, q, qdot, tau_ff, self._limits, last
+            ):
+                return self._state
+            # Not passed: the reference's verdict and message, on the same state.
+            self._last_reading = last[:6].tolist() if last[6] else None
+            self._repeats = int(last[7])
+            self._reference_ran = True
         p = self.params
         if not 0.0 < dt <= p.max_dt_s:  # NaN and inf too
             return self._stop(

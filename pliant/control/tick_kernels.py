@@ -1,7 +1,10 @@
 """Compiled (numba) kernels of the tick beside the IK: the SMA and the direction estimate, the
-admittance (eq. 1–3), the force-follow (eq. 4), the force split and the joint PD.
+F/T conditioning, the admittance (eq. 1–3), the force-follow (eq. 4), the force split, the
+operator's whole tick fused from them, and the joint PD (the supervisor's checks:
+:mod:`pliant.control.check_kernels`).
 
-The reference is the Python-float and numpy code of :mod:`pliant.control.estimator`,
+The reference is the Python-float and numpy code of :mod:`pliant.control.sma`,
+:mod:`~pliant.control.estimator`, :mod:`~pliant.control.wrench`,
 :mod:`~pliant.control.admittance`, :mod:`~pliant.control.rotation`,
 :mod:`~pliant.control.operator` and :mod:`~pliant.control.joint_pd`; each kernel here is that
 code line for line (the same operations in the same order, so the same bits: numba does not
@@ -102,7 +105,7 @@ def sma_step(
     ints: np.ndarray,
     mean: np.ndarray,
 ) -> int:
-    """:meth:`pliant.control.estimator.MovingAverage.step`: add ``values`` (size,) held over
+    """:meth:`pliant.control.sma.MovingAverage.step`: add ``values`` (size,) held over
     ``dt`` [s], the mean over the window into ``mean`` (size,); :data:`GREW` or 0."""
     size = values.shape[0]
     head, count, capacity = ints[0], ints[1], ints[2]
@@ -448,74 +451,3 @@ def joint_pd_step(
         if t > gains[3, i]:
             t = gains[3, i]
         tau[i] = t
-
-
-@numba.njit(cache=True, nogil=True)
-def _sum(values: np.ndarray) -> float:
-    """Python's ``sum(values.tolist())``: left to right from 0."""
-    total = 0.0
-    for x in values:
-        total += x
-    return total
-
-
-@numba.njit(cache=True, nogil=True)
-def inputs_pass(
-    dt: float,
-    input_age_s: float,
-    reading: np.ndarray,
-    q: np.ndarray,
-    qdot: np.ndarray,
-    tau_ff: np.ndarray,
-    limits: np.ndarray,
-    last: np.ndarray,
-) -> bool:
-    """Whether :meth:`pliant.control.supervisor.Supervisor.check_inputs` lets the tick's inputs
-    pass (True: ``last`` updated as the reference updates its state) or stops on them (False:
-    nothing changed; the reference then runs, for the verdict and its message). ``limits``
-    (8,): max dt, joint speed, force range, torque range, force step, torque step, max repeats,
-    max input age (inf: not checked); ``last`` (8,): the previous raw reading (6), whether there
-    is one (1/0), how many times in a row it came unchanged."""
-    if not 0.0 < dt <= limits[0]:
-        return False
-    total = input_age_s + _sum(reading) + _sum(qdot) + _sum(q) + _sum(tau_ff)
-    if not math.isfinite(total) or input_age_s < 0.0:
-        return False
-    js, fr, mr = limits[1], limits[2], limits[3]
-    if not (qdot.max() <= js and qdot.min() >= -js):
-        return False
-    for k in range(3):
-        if not (-fr <= reading[k] <= fr and -mr <= reading[k + 3] <= mr):
-            return False
-    repeats = last[7]
-    if last[6] != 0.0:
-        same = True
-        for k in range(6):
-            if reading[k] != last[k]:
-                same = False
-        if same:
-            repeats += 1.0
-            if repeats > limits[6]:
-                return False
-        else:
-            repeats = 0.0
-            for k in range(3):
-                if not (
-                    abs(reading[k] - last[k]) <= limits[4]
-                    and abs(reading[k + 3] - last[k + 3]) <= limits[5]
-                ):
-                    return False
-    if input_age_s > limits[7]:
-        return False
-    for k in range(6):
-        last[k] = reading[k]
-    last[6] = 1.0
-    last[7] = repeats
-    return True
-
-
-@numba.njit(cache=True, nogil=True)
-def outputs_pass(twist: np.ndarray, qdot_d: np.ndarray, tau: np.ndarray) -> bool:
-    """Whether :meth:`pliant.control.supervisor.Supervisor.check_outputs` lets the commands
-    pass: their sum, as the reference forms it, is finite."""
-    return math.isfinite(_sum(twist) + _sum(qdot_d) + _sum(tau))

@@ -19,18 +19,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pliant.control import defaults, tick_kernels
+from pliant.control import check_kernels, defaults, tick_kernels
 from pliant.control.admittance import TranslationalAdmittance, TranslationalAdmittanceParams
-from pliant.control.estimator import (
-    DirectionEstimator,
-    DirectionEstimatorParams,
-    MovingAverage,
-    MovingAverageParams,
-)
+from pliant.control.estimator import DirectionEstimator, DirectionEstimatorParams
 from pliant.control.ik import KERNELS_ENV
 from pliant.control.joint_pd import JointPD, JointPDParams
 from pliant.control.operator import MechanismOperator, OperatorParams
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
+from pliant.control.sma import MovingAverage, MovingAverageParams
 from pliant.control.strategies import FixedDirectionParams
 from pliant.control.supervisor import Supervisor, SupervisorParams
 from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
@@ -245,7 +241,7 @@ def test_the_operator_kernels_are_the_operator(source, project, seed, steps):
         b = reference.step_wrench(DT, wrench, v, p)
         for name in b._fields:
             assert_close(getattr(a, name), getattr(b, name))
-    assert compiled._fused == (source == "gated")
+    assert compiled.fused == (source == "gated") and not reference.fused
     assert b.direction_trusted == (source == "gated")
 
 
@@ -329,7 +325,7 @@ def test_the_supervisor_kernels_are_its_checks(seed, faults, repeats, compliant)
         for _ in range(3 if kind == "frozen" else 1):
             args = _faulty(kind, rng, last)
             latched = compiled.state.status.value.endswith(("input", "output"))
-            passes = tick_kernels.inputs_pass(*args, compiled._limits, compiled._last.copy())
+            passes = check_kernels.inputs_pass(*args, compiled._limits, compiled._last.copy())
             before = reference.state
             a, b = compiled.check_inputs(*args), reference.check_inputs(*args)
             assert a == b
