@@ -11,6 +11,9 @@ left of the loop outside them. Each timer costs about a few tenths of a µs (pri
 Usage::
 
     python benchmarks/tick_split.py [PRESET] [--compiled] [--json]
+
+The numpy reference workload of :mod:`control_step` is printed beside the figures: on a shared
+machine compare parts measured in one sitting, or their ratios to it.
 """
 
 from __future__ import annotations
@@ -22,6 +25,10 @@ import sys
 import time
 from collections.abc import Callable
 from typing import Any
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import control_step  # the sibling benchmark: the machine-speed yardstick
 
 import pliant.control.controller as controller_module
 import pliant.experiments.trial as trial_module
@@ -198,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
             trial_module.TrialSpec(PRESETS[args.preset](), v_d_m_s=args.v_d, time_limit_s=0.01)
         )
     overhead = overhead_ns()
+    reference = control_step.reference_workload_us()
     instrument()
     started = _clock()
     result = trial_module.run_trial(
@@ -219,6 +227,7 @@ def main(argv: list[str] | None = None) -> int:
         "loop_rest_us": (loop - top) / ticks / 1e3,
         "fixed_ms": {k: v / 1e6 for k, v in TOTALS.items() if k.startswith(("set", "wrap"))},
         "timer_overhead_us": overhead / 1e3,
+        "reference_us": reference,
         "calls_per_tick": {k: CALLS[k] / ticks for k in CALLS},
     }
     if args.json:
@@ -227,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"{args.preset}, {'numba' if args.compiled else 'numpy'}: {result.outcome}, "
         f"{ticks} ticks, loop {out['loop_tick_us']:.1f} µs a tick "
-        f"(timer overhead {out['timer_overhead_us']:.2f} µs a call)"
+        f"(timer overhead {out['timer_overhead_us']:.2f} µs a call; numpy reference workload "
+        f"{reference:.2f} µs, benchmarks/control_step.py)"
     )
     for name, us in rows.items():
         print(f"  {name:<40} {us:7.2f} µs  ({CALLS[name] / ticks:.2f} calls)")

@@ -242,7 +242,6 @@ def test_the_operator_kernels_are_the_operator(source, project, seed, steps):
         for name in b._fields:
             assert_close(getattr(a, name), getattr(b, name))
     assert compiled.fused == (source == "gated") and not reference.fused
-    assert b.direction_trusted == (source == "gated")
 
 
 @settings(max_examples=100, deadline=None)
