@@ -96,14 +96,17 @@ class CartesianController:
 
     Args:
         params: all parameters.
+        compiled: the path of the operator and the supervisor's checks
+            (:class:`~pliant.control.operator.MechanismOperator`, :class:`Supervisor`): the
+            numba kernels (True), the reference (False) or as ``PLIANT_KERNELS`` says (None).
     """
 
-    def __init__(self, params: CartesianParams) -> None:
+    def __init__(self, params: CartesianParams, compiled: bool | None = None) -> None:
         if not isinstance(params, CartesianParams):
             raise ParameterError(f"params must be a CartesianParams, got {params!r}")
         self.params = params
-        self.operator = MechanismOperator(params.operator)
-        self.supervisor = Supervisor(params.supervisor)
+        self.operator = MechanismOperator(params.operator, compiled)
+        self.supervisor = Supervisor(params.supervisor, compiled)
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
         self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))
@@ -155,10 +158,15 @@ class CartesianController:
         the inputs usable (:class:`~pliant.control.controller.WholeBodyController`); float64
         arrays of the shapes of :meth:`step`, exactly one of the two wrenches given."""
         operator = self.operator
-        if wrench_world is None:
+        if wrench_world is not None:
+            op = operator.advance(dt, wrench_world, v_world_hand, p_world_hand)
+        else:
             R = R_world_hand if self._sensor_is_hand else R_world_hand @ self._R_hand_sensor
-            wrench_world = operator.conditioner.step(dt, wrench_sensor, R)
-        op = operator.advance(dt, wrench_world, v_world_hand, p_world_hand)
+            if operator.fused:  # one kernel from the raw reading on
+                op = operator.advance_sensor(dt, wrench_sensor, R, v_world_hand, p_world_hand)
+            else:
+                wrench = operator.conditioner.step(dt, wrench_sensor, R)
+                op = operator.advance(dt, wrench, v_world_hand, p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
         status = state.status  # RUNNING tested first: cheaper than the property, every tick
         if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:

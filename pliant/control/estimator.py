@@ -32,145 +32,23 @@ the new estimate from the held one.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks, inputs, paths
 from pliant.control.checks import ArrayLike
+from pliant.control.sma import MovingAverage, MovingAverageParams
 from pliant.errors import ParameterError
+
+# The bits of tick_kernels.estimator_step's result (there as UPDATED, GREW, TRUSTED; here
+# without importing numba).
+_UPDATED, _GREW, _TRUSTED = 1, 2, 4
 
 #: Speed below which the paper variant cannot normalise ``ṗ_filt`` and holds ``d`` [m/s]: far
 #: below any real motion, it only guards the division of Sec. II-C against an exact zero.
 PAPER_MIN_SPEED_M_S = 1e-9
-
-
-@dataclass(frozen=True, eq=False)
-class MovingAverageParams:
-    """Window of a time-weighted simple moving average (the SMA of Sec. II-C).
-
-    Attributes:
-        window_s: the window T_MA [s], > 0.
-        size: number of components of the averaged signal, integer >= 1.
-        nominal_dt_s: expected sample period [s], > 0; only sizes the initial buffer (the
-            buffer doubles when samples come faster).
-    """
-
-    window_s: float
-    size: int = 3
-    nominal_dt_s: float = 1e-3
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "window_s", checks.positive("window_s", self.window_s))
-        object.__setattr__(self, "size", checks.positive_int("size", self.size))
-        object.__setattr__(self, "nominal_dt_s", checks.positive("nominal_dt_s", self.nominal_dt_s))
-
-
-class MovingAverage:
-    """Time-weighted SMA, the discrete form of ``(1 / T_MA) ∫_{t−T_MA}^{t} v dτ`` (Sec. II-C).
-
-    Each sample ``v_i`` holds over its period ``dt_i`` (the time since the previous sample). The
-    mean is ``Σ v_i dt_i / Σ dt_i`` over the samples in the window.
-
-    Window rule: a sample is in the window while its midpoint lies within the last ``window_s``,
-    i.e. the oldest sample is evicted while ``Σ dt − dt_oldest / 2 > window_s``; the newest
-    sample is always kept. With a constant ``dt`` this keeps exactly the last
-    ``N = floor(window_s / dt + 1/2)`` samples (``round(window_s / dt)``; exact halves are
-    ambiguous in floating point), so the mean is the plain mean of the last ``N`` samples.
-    Until ``N`` samples have arrived the mean is that of the samples so far.
-
-    Cost: O(1) per sample (amortised), from a ring buffer and running sums. The running sums
-    would drift by floating-point round-off; they are recomputed exactly (``math.fsum``) from the
-    buffer each time the write index wraps, which bounds the drift to one buffer's worth of
-    updates and costs O(capacity) once per ``capacity`` samples.
-    """
-
-    def __init__(self, params: MovingAverageParams) -> None:
-        self.params = params
-        self._window = params.window_s
-        self._size = params.size
-        self._initial_capacity = math.floor(params.window_s / params.nominal_dt_s + 0.5) + 1
-        self.reset()
-
-    def reset(self) -> None:
-        """Empty the window."""
-        capacity = self._initial_capacity
-        self._dts = [0.0] * capacity  # (capacity,) ring of sample periods [s]
-        self._cols = [[0.0] * capacity for _ in range(self._size)]  # size × (capacity,) v·dt
-        self._sums = [0.0] * self._size  # (size,) running Σ v·dt over the window
-        self._total = 0.0  # running Σ dt over the window [s]
-        self._head = 0  # ring index of the oldest sample
-        self._count = 0  # samples in the window
-
-    @property
-    def count(self) -> int:
-        """Number of samples in the window."""
-        return self._count
-
-    @property
-    def duration_s(self) -> float:
-        """Σ dt of the samples in the window [s]."""
-        return self._total
-
-    def step(self, dt: float, value: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Add a sample and return the mean over the window.
-
-        Args:
-            dt: period of this sample, the time since the previous one, in [s], > 0.
-            value: the sample, shape (size,), finite (not checked).
-
-        Returns:
-            The time-weighted mean over the window, shape (size,).
-        """
-        if not 0.0 < dt < math.inf:
-            raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
-        size = self._size
-        if isinstance(value, np.ndarray):
-            values = inputs.floats("value", value, size, "")
-        else:
-            values = value
-            if len(values) != size:
-                raise ParameterError(f"value must have shape ({size},), got {len(values)} entries")
-        dts = self._dts
-        cols = self._cols
-        sums = self._sums
-        head = self._head
-        count = self._count
-        capacity = len(dts)
-        total = self._total + dt
-        while count and total - 0.5 * dts[head] > self._window:
-            total -= dts[head]
-            for k in range(size):
-                sums[k] -= cols[k][head]
-            head = head + 1 if head + 1 < capacity else 0
-            count -= 1
-        if count == 0:  # drop any round-off left in the sums
-            total = dt
-            sums[:] = [0.0] * size
-        elif count == capacity:  # full: double the ring, oldest sample first
-            self._dts = dts = dts[head:] + dts[:head] + [0.0] * capacity
-            self._cols = cols = [c[head:] + c[:head] + [0.0] * capacity for c in cols]
-            head = 0
-            capacity *= 2
-        write = head + count
-        if write >= capacity:
-            write -= capacity
-        dts[write] = dt
-        for k in range(size):
-            x = values[k] * dt
-            cols[k][write] = x
-            sums[k] += x
-        count += 1
-        if write == capacity - 1:  # the write index wraps: the window is dts[head:]
-            total = math.fsum(dts[head:])
-            sums[:] = [math.fsum(c[head:]) for c in cols]
-        self._head = head
-        self._count = count
-        self._total = total
-        inv_total = 1.0 / total
-        return np.array([s * inv_total for s in sums])
 
 
 def check_source_fields(params: object) -> None:
@@ -384,11 +262,14 @@ class DirectionEstimator:
     State: the SMA window, the net displacement, the held direction and whether it is trusted.
     """
 
-    def __init__(self, params: DirectionEstimatorParams) -> None:
+    def __init__(self, params: DirectionEstimatorParams, compiled: bool | None = None) -> None:
         self.params = params
+        compiled = paths.chosen(compiled)
         self._sma = MovingAverage(
-            MovingAverageParams(params.window_s, size=3, nominal_dt_s=params.nominal_dt_s)
+            MovingAverageParams(params.window_s, size=3, nominal_dt_s=params.nominal_dt_s),
+            compiled,
         )
+        self._kernels = self._sma._kernels
         self._deadzone_sq = params.deadzone_m_s**2
         self._min_speed_sq = params.min_speed_m_s**2
         self._min_disp_sq = params.min_displacement_m**2
@@ -397,7 +278,26 @@ class DirectionEstimator:
         self._turn_rate = params.max_turn_rate_rad_s
         # Round-off margin: an estimate exactly max_turn_rad away (e.g. perpendicular) passes.
         self._min_dot = params.cos_max_turn - 1e-12
+        # The compiled path's constants (tick_kernels.estimator_step's layout)
+        self._constants = np.array(
+            (
+                params.window_s,
+                self._deadzone_sq,
+                self._min_speed_sq,
+                self._min_disp_sq,
+                float(self._reject),
+                float(self._reject_retreat),
+                self._turn_rate,
+                self._min_dot,
+            )
+        )
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` runs the kernel :func:`pliant.control.tick_kernels.
+        estimator_step`."""
+        return self._kernels is not None
 
     def reset(self, d0: ArrayLike | None = None) -> None:
         """Empty the SMA, zero the displacement and hold ``d0`` (default ``params.d0``).
@@ -412,10 +312,16 @@ class DirectionEstimator:
         self._gate_open = self._min_disp_sq == 0.0
         self._disp = [0.0, 0.0, 0.0]  # (3,) ∫ ṗ_m dt since reset [m]
         self._sma.reset()
+        if self._kernels is not None:  # displacement, held, trusted, gate open, scratch
+            self._state = np.zeros(11)
+            self._state[3:6] = direction
+            self._state[7] = float(self._gate_open)
 
     @property
     def displacement_m(self) -> np.ndarray:
         """Net displacement ``∫ ṗ_m dt`` since reset, world frame, shape (3,) [m]."""
+        if self._kernels is not None:
+            return self._state[:3].copy()
         return np.array(self._disp)
 
     def step(
@@ -443,6 +349,8 @@ class DirectionEstimator:
             raise ParameterError(f"dt must be a finite time > 0 [s], got {dt!r}")
         if type(v_world_hand) is not np.ndarray or v_world_hand.shape != (3,):  # the slow path
             v_world_hand = inputs.vector("v_world_hand", v_world_hand, 3, "m/s")
+        if self._kernels is not None:
+            return self._compiled_step(dt, v_world_hand)
         vx, vy, vz = v_world_hand.tolist()
         disp = self._disp
         disp[0] += vx * dt
@@ -474,6 +382,34 @@ class DirectionEstimator:
                     self._held = (ux, uy, uz)
                     self._trusted = True
         return DirectionEstimate(self._direction, v_filtered, self._trusted)
+
+    def _compiled_step(self, dt: float, v_world_hand: np.ndarray) -> DirectionEstimate:
+        """:meth:`step` through :func:`pliant.control.tick_kernels.estimator_step` (float64
+        (3,) velocity)."""
+        v_filtered = np.empty(3)
+        status = self._kernels.estimator_step(dt, v_world_hand, *self._kernel_state(), v_filtered)
+        direction, trusted = self._kernel_result(status)
+        return DirectionEstimate(direction, v_filtered, trusted)
+
+    def _kernel_state(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays of :func:`pliant.control.tick_kernels.estimator_step` (compiled path):
+        constants, the SMA's ring, sums and counters, the state; the kernel, alone or in the
+        operator's, updates them in place."""
+        sma = self._sma
+        return self._constants, sma._ring, sma._sums_array, sma._ints, self._state
+
+    def _kernel_result(self, status: int) -> tuple[np.ndarray, bool]:
+        """After the kernel returned ``status`` (its bits): the direction (the held array, or
+        a new read-only one) and whether it is trusted; the SMA's buffer grown if it filled."""
+        if status & _UPDATED:
+            direction = self._state[3:6].copy()
+            direction.setflags(write=False)
+            self._direction = direction
+        if status & _GREW:
+            self._sma._grow()
+        return self._direction, status & _TRUSTED != 0
 
 
 def _turned_towards(
