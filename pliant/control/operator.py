@@ -27,6 +27,7 @@ from pliant.control.estimator import (
     DirectionEstimatorParams,
     DirectionSource,
 )
+from pliant.control.probe import StallProbe, StallProbeParams
 from pliant.control.rotation import RotationalFollower, RotationalFollowerParams
 from pliant.control.wrench import WrenchConditioner, WrenchConditioningParams
 from pliant.errors import ParameterError
@@ -99,7 +100,8 @@ class MechanismOperator:
 
     Args:
         params: the operator's parameters.
-        compiled: run the estimator (the paper's, :class:`DirectionEstimatorParams`; another
+        compiled: run the estimator (the paper's, :class:`DirectionEstimatorParams`, alone or
+            inside the stall probe of :class:`~pliant.control.probe.StallProbeParams`; another
             direction source is built by its own ``build()``), the admittance and the
             force-follow as the numba kernels of :mod:`pliant.control.tick_kernels` (True),
             as the reference (False), or as ``PLIANT_KERNELS`` says (None;
@@ -116,11 +118,13 @@ class MechanismOperator:
         self._kernels = paths.tick_kernels() if compiled else None
         self.conditioner = WrenchConditioner(params.conditioning, compiled)
         estimator = params.estimator
-        self.estimator: DirectionSource = (
-            DirectionEstimator(estimator, compiled)
-            if type(estimator) is DirectionEstimatorParams
-            else estimator.build()
-        )
+        self.estimator: DirectionSource
+        if type(estimator) is DirectionEstimatorParams:
+            self.estimator = DirectionEstimator(estimator, compiled)
+        elif type(estimator) is StallProbeParams:  # the gated estimator inside, on this path
+            self.estimator = StallProbe(estimator, compiled)
+        else:
+            self.estimator = estimator.build()
         self.translation = TranslationalAdmittance(params.translation, compiled)
         self.rotation = RotationalFollower(params.rotation, compiled)
         self._v_d = params.v_d_m_s

@@ -32,14 +32,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pliant.control import checks
 from pliant.control.checks import ArrayLike
-from pliant.control.estimator import DirectionEstimate, DirectionSource
-from pliant.control.operator import DirectionSourceParams
+from pliant.control.estimator import (
+    DirectionEstimate,
+    DirectionEstimator,
+    DirectionEstimatorParams,
+    DirectionSource,
+)
 from pliant.errors import ParameterError
+
+if TYPE_CHECKING:  # operator.py builds the probe: only the annotation is needed here
+    from pliant.control.operator import DirectionSourceParams
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,11 +97,24 @@ class StallProbeParams:
 
 class StallProbe:
     """A direction source that sweeps the held ``d0`` round a cone while a latch holds
-    (module docstring). State: the inner source, the sweep's time, phase and half-angle."""
+    (module docstring). State: the inner source, the sweep's time, phase and half-angle.
 
-    def __init__(self, params: StallProbeParams) -> None:
+    Args:
+        params: the probe and its inner source's parameters.
+        compiled: build an inner :class:`~pliant.control.estimator.DirectionEstimator` on the
+            compiled path (True), the reference (False) or as ``PLIANT_KERNELS`` says (None);
+            another inner source is built by its own ``build()``. The sweep itself is a few
+            Python floats a tick.
+    """
+
+    def __init__(self, params: StallProbeParams, compiled: bool | None = None) -> None:
         self.params = params
-        self.inner: DirectionSource = params.inner.build()
+        inner = params.inner
+        self.inner: DirectionSource = (
+            DirectionEstimator(inner, compiled)
+            if type(inner) is DirectionEstimatorParams
+            else inner.build()
+        )
         self._gain = params.cone_rad / (params.full_force_n - params.start_force_n)
         self._rate = 2.0 * math.pi / params.period_s
         self.reset()
@@ -109,6 +130,11 @@ class StallProbe:
         self._alpha = 0.0  # α [rad]
         self._d0 = (0.0, 0.0, 0.0)
         self._across = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the inner source runs compiled kernels."""
+        return bool(getattr(self.inner, "compiled", False))
 
     @property
     def sweeping(self) -> bool:
