@@ -34,6 +34,7 @@ from pliant.control.admittance import (
     project_onto,
 )
 from pliant.control.cartesian import CartesianController, CartesianOutput, CartesianParams
+from pliant.control.closing import ClosingParams, EndStopDetector
 from pliant.control.controller import ControllerParams, ControlOutput, WholeBodyController
 from pliant.control.estimator import (
     DirectionEstimate,
@@ -93,6 +94,7 @@ __all__ = [
     "CartesianController",
     "CartesianOutput",
     "CartesianParams",
+    "ClosingParams",
     "CollisionAvoidanceLimit",
     "CollisionAvoidanceParams",
     "CollisionKinematics",
@@ -105,6 +107,7 @@ __all__ = [
     "DirectionSource",
     "DirectionSourceParams",
     "Distances",
+    "EndStopDetector",
     "FixedDirectionParams",
     "ForceAdaptiveDirectionParams",
     "HandKinematics",

@@ -40,6 +40,7 @@ import numpy as np
 
 from pliant.control import checks, inputs
 from pliant.control.checks import ArrayLike
+from pliant.control.closing import ClosingParams, EndStopDetector
 from pliant.control.operator import MechanismOperator, OperatorOutput, OperatorParams
 from pliant.control.supervisor import Status, Supervisor, SupervisorParams, SupervisorState
 from pliant.errors import ParameterError
@@ -107,6 +108,12 @@ class CartesianController:
         self._R_hand_sensor = params.R_hand_sensor
         # A sensor aligned with the hand (the usual mounting) needs no rotation per tick.
         self._sensor_is_hand = bool(np.array_equal(params.R_hand_sensor, np.eye(3)))
+        self._end_stop: EndStopDetector | None = None  # while closing (reverse)
+
+    @property
+    def closing(self) -> bool:
+        """Whether the operation runs reversed towards an end stop (:meth:`reverse`)."""
+        return self._end_stop is not None
 
     def reset(
         self,
@@ -138,8 +145,38 @@ class CartesianController:
             R = checks.rotation_matrix("R_world_hand", R_world_hand) @ self._R_hand_sensor
         self.supervisor.reset(tare)  # refuses a reading out of the sensor's range
         self.operator.reset(d0)
+        self._end_stop = None
         if tare is not None:
             self.operator.conditioner.tare(tare, R)
+
+    def reverse(self, d0: ArrayLike, closing: ClosingParams | None = None) -> None:
+        """Drive the mechanism back, e.g. closed after opening it, with the same method.
+
+        The direction source restarts from ``d0`` (to close: minus the last estimated
+        direction, ``-out.operator.direction``), the attractor from the hand at v_d, the
+        supervisor runs again (its limits, and the F/T jump check against the last reading);
+        the sensor's tare is kept. While reversed the commanded speed along ``d`` is capped
+        and the end stop is detected (:mod:`pliant.control.closing`): the hand still under a
+        force against ``d`` above ``closing.force_n`` ends the operation as the compliant
+        stop ``goal_reached``. Call it once the hand has settled (e.g. a second after a
+        compliant stop at the opening's goal, or :meth:`MechanismOperator.halt`).
+
+        Args:
+            d0: the reversed operation's initial direction, shape (3,), non-zero, world.
+            closing: the speed cap and end-stop detection; None: the defaults.
+
+        Raises:
+            ParameterError: ``d0`` is not a non-zero 3-vector, or ``closing`` is not a
+                :class:`~pliant.control.closing.ClosingParams`; nothing is changed then.
+        """
+        d0 = checks.unit_vector("d0", d0)
+        if closing is None:
+            closing = ClosingParams()
+        if not isinstance(closing, ClosingParams):
+            raise ParameterError(f"closing must be a ClosingParams, got {closing!r}")
+        self.supervisor.restart()
+        self.operator.reverse(d0)
+        self._end_stop = EndStopDetector(closing)
 
     def advance(
         self,
@@ -160,10 +197,31 @@ class CartesianController:
             wrench_world = operator.conditioner.step(dt, wrench_sensor, R)
         op = operator.advance(dt, wrench_world, v_world_hand, p_world_hand)
         state = self.supervisor.step(dt, op.wrench, op.v_filtered)
+        if self._end_stop is not None:
+            state = self._approach(dt, op, state)
         status = state.status  # RUNNING tested first: cheaper than the property, every tick
         if status is not Status.RUNNING and status.holds_compliant and not self.operator.halted:
             self.operator.halt()
         return op, state
+
+    def _approach(self, dt: float, op: OperatorOutput, state: SupervisorState) -> SupervisorState:
+        """While closing: cap the twist's speed along ``d`` (in place) and stop on the end
+        stop."""
+        detector = self._end_stop
+        cap = detector.params.max_speed_m_s
+        d = op.direction
+        twist = op.twist
+        along = float(twist[:3].dot(d))
+        if along > cap:
+            twist[:3] -= (along - cap) * d
+        if state.status is Status.RUNNING and detector.step(
+            dt, op.f_parallel_n, tuple(op.v_filtered.tolist())
+        ):
+            state = self.supervisor.end_reached(
+                f"end stop: hand still under {-op.f_parallel_n:.1f} N against d for "
+                f"{detector.still_s:.2f} s"
+            )
+        return state
 
     def step(
         self,

@@ -39,6 +39,7 @@ import numpy as np
 from pliant.control import inputs
 from pliant.control.cartesian import CartesianController, CartesianParams
 from pliant.control.checks import ArrayLike
+from pliant.control.closing import ClosingParams
 from pliant.control.ik import IKSolution, WholeBodyIK
 from pliant.control.ik_params import WholeBodyIKParams
 from pliant.control.joint_pd import JointPD, JointPDParams
@@ -155,6 +156,12 @@ class WholeBodyController:
         self.cartesian.reset(d0, wrench_sensor, hand.R_world_hand)
         self.joint_pd.reset(q[self._n_base :])
         self._base_heading_rad = self.ik.facing_heading_rad(q, hand.p_world_hand)
+
+    def reverse(self, d0: ArrayLike, closing: ClosingParams | None = None) -> None:
+        """Drive the mechanism back (to close it) with the same method:
+        :meth:`CartesianController.reverse`. The joint PD's reference, the base heading and
+        the sensor's tare are kept; call it with the hand settled."""
+        self.cartesian.reverse(d0, closing)
 
     def step(
         self,

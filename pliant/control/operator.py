@@ -125,6 +125,19 @@ class MechanismOperator:
         self.rotation.reset()
         self._v_d = self.params.v_d_m_s
 
+    def reverse(self, d0: ArrayLike) -> None:
+        """Start the operation back the way it came, keeping the sensor's bias and filters:
+        the direction source restarts from ``d0`` (for closing, minus the last estimate), the
+        attractor restarts on the hand (Δp = 0) at speed v_d, the force-follow from rest.
+
+        Args:
+            d0: the initial direction of the reversed operation, shape (3,), non-zero, world.
+        """
+        self.estimator.reset(checks.unit_vector("d0", d0))
+        self.translation.reset()
+        self.rotation.reset()
+        self._v_d = self.params.v_d_m_s
+
     def halt(self) -> None:
         """Stop the attractor (v_d = 0) and stay compliant: the hand settles where the
         admittance balances the contact force, instead of pushing further."""

@@ -212,6 +212,23 @@ class Supervisor:
         self._repeats = 0  # how many times in a row it came unchanged
         self._state = SupervisorState(Status.RUNNING, "", 0.0)
 
+    def restart(self) -> None:
+        """Back to running for a new operation of the same run (e.g. closing after opening,
+        :meth:`pliant.control.cartesian.CartesianController.reverse`): path length and stall
+        timer at zero; the last raw F/T reading is kept, so the next one is still checked for
+        a jump against it."""
+        self.path_length_m = 0.0
+        self._stall_time_s = 0.0
+        self._stall_force_n = 0.0
+        self._state = SupervisorState(Status.RUNNING, "", 0.0)
+
+    def end_reached(self, reason: str) -> SupervisorState:
+        """Stop at the operation's end found by the caller (a closing's end stop): the
+        compliant stop ``goal_reached`` with ``reason``; a stop already latched is kept."""
+        if self._state.status is not Status.RUNNING:
+            return self._state
+        return self._stop(Status.GOAL_REACHED, reason)
+
     @property
     def state(self) -> SupervisorState:
         """The latest verdict."""

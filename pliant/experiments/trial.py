@@ -27,6 +27,7 @@ from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
 from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
+from pliant.experiments.closing import close_trial
 from pliant.experiments.identification import IdentificationRecorder
 from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params, identifier_params
@@ -109,6 +110,9 @@ class TrialSpec:
             (1 = joint-side encoders); see :data:`pliant.sim.world.ENCODER_GEAR_RATIO`.
         approach: how the hand comes to the handle, one of
             :data:`pliant.sim.approaches.APPROACHES` or ``auto`` (the first with a valid start).
+        then_close: once opened, close the mechanism again with the same method reversed
+            (:mod:`pliant.experiments.closing`; the closing gets ``time_limit_s`` of its own);
+            the result's ``closing`` records it.
     """
 
     mechanism: Mechanism
@@ -126,6 +130,7 @@ class TrialSpec:
     fixed_base: bool = False
     encoder_gear_ratio: float = ENCODER_GEAR_RATIO
     approach: str = "auto"
+    then_close: bool = False
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -150,7 +155,7 @@ class TrialSpec:
         chosen = method(self.method)
         if self.project is None:
             set_(self, "project", chosen.project)
-        for name in ("project", "fixed_base"):
+        for name in ("project", "fixed_base", "then_close"):
             checks.flag(name, getattr(self, name))
         prismatic = isinstance(self.mechanism, Prismatic)
         end = self.mechanism.travel_m if prismatic else self.mechanism.opening_range_rad
@@ -183,14 +188,17 @@ class TrialSpec:
             "fixed_base": self.fixed_base,
             "encoder_gear_ratio": self.encoder_gear_ratio,
             "approach": self.approach,
+            "then_close": self.then_close,
         }
 
 
 @dataclass
 class TrialResult:
-    """Outcome, metrics (from ground truth) and the time series of one trial, and what the
+    """Outcome, metrics (from ground truth) and the time series of one trial, what the
     articulation identifier made of the mechanism (:meth:`pliant.experiments.identification.
-    IdentificationRecorder.report`; None in results made without one)."""
+    IdentificationRecorder.report`; None in results made without one) and, with
+    ``TrialSpec.then_close``, the closing's record (:func:`pliant.experiments.closing.
+    close_trial`; None without closing or when the opening failed)."""
 
     outcome: str
     reason: str
@@ -202,6 +210,7 @@ class TrialResult:
     metrics: dict[str, float | None]
     series: dict[str, np.ndarray] = field(repr=False)
     identified: dict[str, Any] | None = None
+    closing: dict[str, Any] | None = None
 
     @property
     def success(self) -> bool:
@@ -220,6 +229,7 @@ class TrialResult:
             "wall_time_s": self.wall_time_s,
             "metrics": self.metrics,
             "identified": self.identified,
+            "closing": self.closing,
         }
 
     def save_series(self, path: str | os.PathLike[str]) -> Path:
@@ -313,7 +323,8 @@ def run_trial(
     started = time.perf_counter()
     if world is None:
         world = build_world(spec)
-    controller, robot, first = trial_controller(spec, world)
+    trial = trial_controller(spec, world)
+    controller, robot, first = trial
     base_command = np.zeros(N_BASE)
     recorder = Recorder(world)
     identification = IdentificationRecorder(identifier_params(world.grasp), world)
@@ -325,6 +336,8 @@ def run_trial(
     q_arm = world.robot_qpos[N_BASE:]
     goal = spec.goal
     outcome, reason, time_to_open = "timeout", f"{spec.time_limit_s:.1f} s elapsed", None
+    direction = None  # the last direction estimate
+    tick = 0
     for tick in range(round(spec.time_limit_s / dt)):
         m = world.measure()
         q = m.q[first:]
@@ -341,26 +354,14 @@ def run_trial(
         world.step(out.tau_arm, base_command if spec.fixed_base else out.qdot_base)
         recorder.tick(tick, out)
         if out.operator is not None:  # a valid tick: the identifier sees what the operator saw
+            direction = out.operator.direction
             p_hand = kinematics.evaluate(q).p_world_hand
             identification.tick(dt, p_hand, out.operator.wrench[:3], world.time_s, recorder.opening)
         if on_tick is not None:
             on_tick(tick, world)
-        if runaway(qvel.tolist()):
-            outcome, reason = "unstable", "simulation diverged (non-finite or runaway velocity)"
-            break
-        if not world.grasp_held:
-            outcome, reason = "grasp_lost", "the grasp force exceeded its release threshold"
-            break
-        collisions = world.collisions()
-        if collisions:
-            own = world.collisions(itself=True)
-            outcome = "self_collision" if own else "collision"
-            reason = ("robot touches itself: " if own else "robot touches ") + ", ".join(
-                f"{a}/{b}" for a, b in (own or collisions)[:3]
-            )
-            break
-        if _outside(q_arm.tolist(), lower, upper):
-            outcome, reason = "joint_limit", "an arm joint left its range"
+        fault = world_fault(world, qvel, q_arm, lower, upper)
+        if fault is not None:
+            outcome, reason = fault
             break
         if recorder.opening >= goal:
             outcome, reason = "opened", f"opening {recorder.opening:.3f} reached"
@@ -370,19 +371,57 @@ def run_trial(
         if status is not Status.RUNNING:
             outcome, reason = _supervisor_outcome(status), out.supervisor.reason
             break
+    opening = recorder.opening  # the opening's figures, before any closing
+    metrics = trial_metrics(recorder.series(), recorder, world)
+    closing = None
+    if spec.then_close and outcome == "opened" and direction is not None:
+        closing = close_trial(
+            spec,
+            trial,
+            world,
+            recorder,
+            direction,
+            tick + 1,
+            lambda: world_fault(world, qvel, q_arm, lower, upper),
+            _supervisor_outcome,
+            on_tick,
+        )
     series = recorder.series()
     return TrialResult(
         outcome=outcome,
         reason=reason,
-        opening=recorder.opening,
+        opening=opening,
         goal=float(spec.goal),
         time_to_open_s=time_to_open,
         sim_time_s=world.time_s,
         wall_time_s=time.perf_counter() - started,
-        metrics=trial_metrics(series, recorder, world),
+        metrics=metrics,
         series=series,
         identified=identification.report(),
+        closing=closing,
     )
+
+
+def world_fault(
+    world: World, qvel: np.ndarray, q_arm: np.ndarray, lower: list[float], upper: list[float]
+) -> tuple[str, str] | None:
+    """The failed outcome and its reason when the world shows a fault after a step (a
+    runaway, a lost grasp, a contact, an arm joint beyond ``lower``/``upper`` [rad]), else
+    None; ``qvel`` and ``q_arm`` are live views of the world's state."""
+    if runaway(qvel.tolist()):
+        return "unstable", "simulation diverged (non-finite or runaway velocity)"
+    if not world.grasp_held:
+        return "grasp_lost", "the grasp force exceeded its release threshold"
+    collisions = world.collisions()
+    if collisions:
+        own = world.collisions(itself=True)
+        reason = ("robot touches itself: " if own else "robot touches ") + ", ".join(
+            f"{a}/{b}" for a, b in (own or collisions)[:3]
+        )
+        return ("self_collision" if own else "collision"), reason
+    if _outside(q_arm.tolist(), lower, upper):
+        return "joint_limit", "an arm joint left its range"
+    return None
 
 
 def runaway(speeds: list[float]) -> bool:
