@@ -67,15 +67,25 @@ def _vector_option(flag: str, text: str) -> list[float]:
     return values
 
 
-def _goal_option(mechanism: Mechanism, goal: float | None) -> float | None:
-    """``--goal`` in joint units: metres for a slide, degrees (converted) for a hinge.
+def _goal_option(
+    mechanism: Mechanism, goal: float | None, fraction: float | None = None
+) -> float | None:
+    """``--goal`` in joint units: metres for a slide, degrees (converted) for a hinge; or
+    ``--goal-fraction`` of the end stop's range (travel or opening range), in (0, 1].
 
     Checked here against the end stop in the units typed (``--goal 110`` on a 100° door is
-    refused in degrees, not in radians); one line and exit 2 otherwise.
+    refused in degrees, not in radians); one line and exit 2 otherwise, and when both are given.
     """
+    prismatic = isinstance(mechanism, Prismatic)
+    if fraction is not None:
+        if goal is not None:
+            fail("--goal and --goal-fraction exclude each other: give one", 2)
+        if not 0.0 < fraction <= 1.0:
+            fail(f"--goal-fraction must be in (0, 1] of the end stop's range, got {fraction:g}", 2)
+        return fraction * (mechanism.travel_m if prismatic else mechanism.opening_range_rad)
     if goal is None:
         return None
-    if isinstance(mechanism, Prismatic):
+    if prismatic:
         value, end, shown, unit = goal, mechanism.travel_m, mechanism.travel_m, "m"
     else:
         end = mechanism.opening_range_rad
@@ -130,7 +140,8 @@ def _run_shown(target: str, spec: TrialSpec, world: World, video: Path | None) -
         TimeElapsedColumn(),
     )
     with Progress(*columns, console=common.progress_console, transient=True) as bar:
-        task = bar.add_task(escape(description), total=spec.time_limit_s)
+        total = spec.time_limit_s * (2 if spec.then_close else 1)  # a closing has its own
+        task = bar.add_task(escape(description), total=total)
 
         def show(tick: int, world: World) -> None:
             if tick % PROGRESS_EVERY == 0:
@@ -166,7 +177,22 @@ def _report(target: str, spec: TrialSpec, result: TrialResult, out: Path) -> Non
         + ("never" if convergence is None else f"after {convergence:.2f} s")
     )
     common.console.print(f"  {escape(_identified(result.identified, unit, scale))}")
+    if result.closing is not None:
+        common.console.print(f"  {escape(_closing(result.closing, unit, scale))}")
     common.console.print(f"  wrote {out / 'result.json'} and {out / 'series.npz'}")
+
+
+def _closing(closing: dict[str, Any], unit: str, scale: float) -> str:
+    """One line on the closing (``result.json``'s ``closing``): outcome, the final opening,
+    the peak force, the handle's speed as it reached closed, the time it took."""
+    impact = closing["impact_speed_m_s"]
+    took = closing["time_to_close_s"]
+    return (
+        f"closing: {closing['outcome']} ({closing['reason']}), opening "
+        f"{closing['opening'] * scale:.3g}{unit}, peak ‖f‖ {closing['peak_force_n']:.1f} N, "
+        + ("never within tolerance" if impact is None else f"impact {1e3 * impact:.1f} mm/s")
+        + ("" if took is None else f" after {took:.2f} s")
+    )
 
 
 def _identified(identified: dict[str, Any] | None, unit: str, scale: float) -> str:
@@ -275,6 +301,23 @@ def run(
             show_default="the mechanism's goal",
         ),
     ] = None,
+    goal_fraction: Annotated[
+        float | None,
+        typer.Option(
+            "--goal-fraction",
+            help="Instead of --goal: the opening as a fraction of the end stop's range, (0, 1] "
+            "(0.5: a drawer to half its travel).",
+            show_default=False,
+        ),
+    ] = None,
+    then_close: Annotated[
+        bool,
+        typer.Option(
+            "--then-close",
+            help="Once opened, close it again with the same method reversed "
+            "(result.json's closing).",
+        ),
+    ] = False,
     forward: Annotated[
         float,
         typer.Option(
@@ -312,8 +355,9 @@ def run(
 
     The start is checked as the suites check it: a stance that cannot reach the handle, starts
     a joint on its limit, touching something or with the arm too close to the body exits 2
-    with the constraint that failed. Exits 0 when the mechanism opened, 3 when the trial ran
-    but it did not (the results are written either way), 130 when interrupted (nothing
+    with the constraint that failed. Exits 0 when the mechanism opened (and, with
+    --then-close, closed again), 3 when the trial ran but it did not (the results are written
+    either way), 130 when interrupted (nothing
     written, the video deleted). A second run into the same OUT while one runs is refused.
     """
     mechanism = load_target(target)
@@ -329,11 +373,12 @@ def run(
             method=method,
             project=projection,
             seed=seed,
-            goal=_goal_option(mechanism, goal),
+            goal=_goal_option(mechanism, goal, goal_fraction),
             time_limit_s=time_limit,
             fixed_base=fixed_base,
             encoder_gear_ratio=encoder_gear,
             approach=approach,
+            then_close=then_close,
         )
     except ValueError as error:  # ParameterError included
         fail(str(error), 2)
@@ -362,5 +407,6 @@ def run(
         _report(target, spec, result, out)
         if video is not None:
             common.console.print(f"  wrote {video}")
-    if not result.success:
+    closed = result.closing is not None and result.closing["closed"]
+    if not result.success or (spec.then_close and not closed):
         raise typer.Exit(NOT_OPENED)

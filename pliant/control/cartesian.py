@@ -154,8 +154,8 @@ class CartesianController:
 
         The direction source restarts from ``d0`` (to close: minus the last estimated
         direction, ``-out.operator.direction``), the attractor from the hand at v_d, the
-        supervisor runs again (its limits, and the F/T jump check against the last reading);
-        the sensor's tare is kept. While reversed the commanded speed along ``d`` is capped
+        supervisor runs again (its limits, and the F/T jump check against the last reading;
+        no path-length goal: the operation ends on the end stop); the sensor's tare is kept. While reversed the commanded speed along ``d`` is capped
         and the end stop is detected (:mod:`pliant.control.closing`): the hand still under a
         force against ``d`` above ``closing.force_n`` ends the operation as the compliant
         stop ``goal_reached``. Call it once the hand has settled (e.g. a second after a

@@ -6,10 +6,12 @@ restarts from ``d0 = −d`` (the last estimate, reversed), the attractor moves a
 estimate at ``v_d``, and two things are added for the approach to an end stop it cannot see:
 
 - a **speed cap**: the commanded hand velocity along ``d`` is limited to ``max_speed_m_s``.
-  A lid or a heavy oven door falls closed under its weight, and the admittance would yield to
-  it at ``f / D`` on top of ``v_d``; capped, the arm holds the weight back and the handle meets
-  the stop at most at the cap. The admittance's state does not depend on the measured hand, so
-  the cap winds nothing up.
+  In steady state the stiffness along ``d`` (eq. 3 keeps it) holds a mechanism that pulls the
+  hand closed (a lid's or an oven door's weight) at ``v_d`` with a lead of ``f / K``, but a
+  transient is yielded to at up to ``f / D``: a catch that gives, a spring that releases, the
+  reversal itself. Capped, the handle meets the stop at most at the cap, whatever the
+  transient. The admittance's state does not depend on the measured hand, so the cap winds
+  nothing up.
 - an **end-stop detector** (:class:`EndStopDetector`): the hand still (filtered speed below
   ``speed_m_s``) while the mechanism pushes back along ``−d`` with more than ``force_n``, for
   ``time_s``: the mechanism has reached its stop. A latch on the way (a catch of up to 40 N

@@ -205,6 +205,7 @@ class Supervisor:
             fault = self._out_of_range(last)
             if fault:
                 raise ParameterError(f"wrench_sensor at reset: {fault}")
+        self._goal_m = self.params.path_length_goal_m  # this operation's goal [m] or None
         self.path_length_m = 0.0
         self._stall_time_s = 0.0
         self._stall_force_n = 0.0  # the force when the current stall window began [N]
@@ -212,11 +213,20 @@ class Supervisor:
         self._repeats = 0  # how many times in a row it came unchanged
         self._state = SupervisorState(Status.RUNNING, "", 0.0)
 
-    def restart(self) -> None:
+    def restart(self, path_length_goal_m: float | None = None) -> None:
         """Back to running for a new operation of the same run (e.g. closing after opening,
         :meth:`pliant.control.cartesian.CartesianController.reverse`): path length and stall
         timer at zero; the last raw F/T reading is kept, so the next one is still checked for
-        a jump against it."""
+        a jump against it.
+
+        Args:
+            path_length_goal_m: the new operation's path-length goal [m], > 0, or None (the
+                default): none, the operation ends at a stop its caller finds
+                (:meth:`end_reached`). :meth:`reset` restores ``params.path_length_goal_m``.
+        """
+        if path_length_goal_m is not None:
+            path_length_goal_m = checks.positive("path_length_goal_m", path_length_goal_m)
+        self._goal_m = path_length_goal_m
         self.path_length_m = 0.0
         self._stall_time_s = 0.0
         self._stall_force_n = 0.0
@@ -430,7 +440,7 @@ class Supervisor:
         vx, vy, vz = v_hand_filtered.tolist()
         speed = math.sqrt(vx * vx + vy * vy + vz * vz)
         self.path_length_m += speed * dt
-        if p.path_length_goal_m is not None and self.path_length_m >= p.path_length_goal_m:
+        if self._goal_m is not None and self.path_length_m >= self._goal_m:
             return self._stop(
                 Status.GOAL_REACHED, f"path length {self.path_length_m:.3f} m reached"
             )
