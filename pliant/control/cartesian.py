@@ -155,11 +155,12 @@ class CartesianController:
         The direction source restarts from ``d0`` (to close: minus the last estimated
         direction, ``-out.operator.direction``), the attractor from the hand at v_d, the
         supervisor runs again (its limits, and the F/T jump check against the last reading;
-        no path-length goal: the operation ends on the end stop); the sensor's tare is kept. While reversed the commanded speed along ``d`` is capped
-        and the end stop is detected (:mod:`pliant.control.closing`): the hand still under a
-        force against ``d`` above ``closing.force_n`` ends the operation as the compliant
-        stop ``goal_reached``. Call it once the hand has settled (e.g. a second after a
-        compliant stop at the opening's goal, or :meth:`MechanismOperator.halt`).
+        no path-length goal: the operation ends on the end stop); the sensor's tare is kept.
+        While reversed the commanded speed along ``d`` is capped and the end stop is detected
+        (:mod:`pliant.control.closing`): the hand still under a force against ``d`` above
+        ``closing.force_n`` ends the operation as the compliant stop ``goal_reached``. Call
+        it once the hand has settled (e.g. half a second after a compliant stop at the
+        opening's goal, or after :meth:`MechanismOperator.halt`).
 
         Args:
             d0: the reversed operation's initial direction, shape (3,), non-zero, world.
