@@ -171,7 +171,8 @@ class TrialSpec:
 
     def describe(self) -> dict[str, Any]:
         """The spec as JSON-ready values, the mechanism with every field (what identifies the
-        trial in a journal: :func:`pliant.sim.mechanisms.describe_mechanism`)."""
+        trial in a journal: :func:`pliant.sim.mechanisms.describe_mechanism`); ``then_close``
+        only when true."""
         return {
             "mechanism": describe_mechanism(self.mechanism),
             "placement": asdict(self.placement),
@@ -188,7 +189,9 @@ class TrialSpec:
             "fixed_base": self.fixed_base,
             "encoder_gear_ratio": self.encoder_gear_ratio,
             "approach": self.approach,
-            "then_close": self.then_close,
+            # only when set: a trial without closing keeps the identity it had in journals
+            # written before closing existed
+            **({"then_close": True} if self.then_close else {}),
         }
 
 

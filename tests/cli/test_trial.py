@@ -17,7 +17,7 @@ from pliant.cli import common as cli_common
 from pliant.cli import trial as cli_trial
 from pliant.experiments import journal
 from pliant.experiments.trial import TrialResult, TrialSpec
-from pliant.sim.mechanisms import load_mechanism
+from pliant.sim.mechanisms import load_mechanism, microwave_door
 from pliant.sim.stance import CONSTRAINTS, PlacementError
 from pliant.sim.world import World
 from tests.cli.helpers import main_exit, one_line_error, opened_result, runner
@@ -144,6 +144,9 @@ def test_an_explicit_d0_and_a_hinge_goal_in_degrees_reach_the_spec(tmp_path: Pat
         ),
         # beyond the drawer's end stop, in its units
         (["--goal", "0.5"], "--goal must be in (0, 0.4] m for this mechanism, got 0.5"),
+        (["--goal-fraction", "0"], "--goal-fraction must be in (0, 1] of the end stop's range"),
+        (["--goal-fraction", "1.5"], "--goal-fraction must be in (0, 1]"),
+        (["--goal-fraction", "0.5", "--goal", "0.1"], "--goal and --goal-fraction exclude"),
         (["--forward", "0.5"], "'--forward'"),
         (["--lateral", "-0.4"], "'--lateral'"),
         (["--yaw-deg", "60"], "'--yaw-deg'"),
@@ -203,6 +206,8 @@ def test_run_help_lists_the_new_options() -> None:
         "--yaw-deg",
         "--time-limit",
         "--approach",
+        "--goal-fraction",
+        "--then-close",
     ):
         assert flag in result.output, flag
 
@@ -300,3 +305,41 @@ def test_a_second_run_into_the_same_out_is_refused_while_one_runs(
     assert "is in use by another run" in one_line_error(result)
     assert not (out / "result.json").exists()
     assert runner.invoke(cli.app, ["run", "drawer", "--out", str(out)]).exit_code == 0
+
+
+def test_a_goal_fraction_and_then_close_reach_the_spec(tmp_path: Path) -> None:
+    args = ["microwave_door", "--time-limit", "0.3", "--goal-fraction", "0.5", "--then-close"]
+    data = run_spec(tmp_path, args)
+    end = microwave_door().opening_range_rad
+    assert data["goal"] == pytest.approx(0.5 * end) and data["spec"]["then_close"] is True
+    assert data["closing"] is None  # not opened in 0.3 s: nothing to close
+
+
+def test_then_close_opens_to_a_target_closes_and_reports_it(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    args = ["run", "drawer", "--goal-fraction", "0.25", "--v-d", "0.05", "--then-close"]
+    result = runner.invoke(cli.app, [*args, "--seed", "4", "--out", str(out)])
+    assert result.exit_code == 0, result.output  # opened and closed
+    data = json.loads((out / "result.json").read_text())
+    assert data["outcome"] == "opened" and data["goal"] == pytest.approx(0.1)
+    closing = data["closing"]
+    assert closing["closed"] and closing["outcome"] == "closed"
+    assert closing["peak_force_n"] < 80.0 and closing["impact_speed_m_s"] <= 0.075
+    assert "closing: closed (end stop" in result.stdout
+
+
+def test_the_closing_is_reported_in_one_line() -> None:
+    closing = {
+        "outcome": "closed",
+        "reason": "end stop: hand still under 46.8 N against d for 0.20 s",
+        "opening": 0.0004,
+        "peak_force_n": 47.12,
+        "impact_speed_m_s": 0.00404,
+        "time_to_close_s": 12.72,
+    }
+    assert cli_trial._closing(closing, " m", 1.0) == (
+        "closing: closed (end stop: hand still under 46.8 N against d for 0.20 s), opening "
+        "0.0004 m, peak ‖f‖ 47.1 N, impact 4.0 mm/s after 12.72 s"
+    )
+    never = {**closing, "outcome": "timeout", "impact_speed_m_s": None, "time_to_close_s": None}
+    assert cli_trial._closing(never, " m", 1.0).endswith("never within tolerance")

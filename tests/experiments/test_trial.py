@@ -279,10 +279,11 @@ def test_describe_is_json_ready() -> None:
         "encoder_gear_ratio",
         "approach",
     }
-    for change in ({"d0": (0.0, -1.0, 0.0)}, {"approach": "front"}):
+    for change in ({"d0": (0.0, -1.0, 0.0)}, {"approach": "front"}, {"then_close": True}):
         other = TrialSpec(**{**vars(spec), **change}).describe()
         assert json.loads(json.dumps(other, allow_nan=False)) == other
-        assert other != described  # d0 and the approach identify the trial too
+        assert other != described  # d0, the approach and a closing identify the trial too
+    assert TrialSpec(**{**vars(spec), "then_close": True}).describe()["then_close"] is True
     assert described == TrialSpec(**vars(spec)).describe()  # the same trial
     assert described != TrialSpec(**{**vars(spec), "seed": 6}).describe()
 
