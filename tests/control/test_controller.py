@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from pliant.control.admittance import TranslationalAdmittanceParams
+from pliant.control.closing import ClosingParams
 from pliant.control.controller import ControllerParams, ControlOutput, WholeBodyController
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.ik import WholeBodyIKParams
@@ -208,6 +209,21 @@ def test_reset_takes_this_runs_d0():
         np.testing.assert_allclose(out.operator.direction, np.array(d0) / np.linalg.norm(d0))
     with pytest.raises(ParameterError, match="d0"):
         ctrl.reset(Q0, reading(R, tool=PARAMS.operator.conditioning), d0=[0.0, 0.0, 0.0])
+
+
+def test_reverse_restarts_the_attractor_along_the_new_d0_capped_and_reset_ends_it():
+    ctrl = started()
+    for _ in range(5):
+        still_step(ctrl)
+    ctrl.reverse(-D0, ClosingParams(max_speed_m_s=0.5 * V_D))
+    assert ctrl.cartesian.closing
+    out = still_step(ctrl)
+    assert out.supervisor.status is Status.RUNNING
+    np.testing.assert_allclose(out.operator.direction, -D0, rtol=0.0, atol=1e-15)
+    # no contact: the attractor's v_d along -d0, clipped to the cap
+    np.testing.assert_allclose(out.operator.twist[:3], -0.5 * V_D * D0, atol=1e-12)
+    ctrl.reset(Q0, reading(ROBOT.evaluate(Q0).R_world_hand, tool=PARAMS.operator.conditioning))
+    assert not ctrl.cartesian.closing
 
 
 def test_reset_tares_the_sensor_and_the_first_tick_follows_the_attractor():
