@@ -179,3 +179,18 @@ def test_supervisor_restart_runs_again_and_keeps_the_jump_check():
     state = supervisor.check_inputs(DT, 0.0, jumped, zero, zero, zero)
     assert state.status is Status.INVALID_INPUT and "jumped" in state.reason
     assert supervisor.end_reached("end stop").status is Status.INVALID_INPUT  # kept
+
+
+def test_supervisor_restart_takes_the_new_operation_s_goal_and_reset_restores_the_params():
+    supervisor = Supervisor(SupervisorParams(path_length_goal_m=0.01))
+    supervisor.restart(path_length_goal_m=0.05)
+    fast = np.array([1.0, 0.0, 0.0])  # 1 mm a tick
+    states = [supervisor.step(DT, np.zeros(6), fast).status for _ in range(60)]
+    assert states.index(Status.GOAL_REACHED) == 49  # 5 cm, not the params' 1 cm
+    supervisor.restart()  # no goal: runs on
+    assert all(supervisor.step(DT, np.zeros(6), fast).status is Status.RUNNING for _ in range(60))
+    supervisor.reset()
+    states = [supervisor.step(DT, np.zeros(6), fast).status for _ in range(20)]
+    assert states.index(Status.GOAL_REACHED) == 9
+    with pytest.raises(ParameterError, match="path_length_goal_m"):
+        supervisor.restart(path_length_goal_m=-1.0)
