@@ -36,6 +36,7 @@ from pliant.control.admittance import (
     project_onto,
 )
 from pliant.control.cartesian import CartesianController, CartesianOutput, CartesianParams
+from pliant.control.closing import ClosingParams, EndStopDetector
 from pliant.control.controller import ControllerParams, ControlOutput, WholeBodyController
 from pliant.control.estimator import (
     DirectionEstimate,
@@ -94,6 +95,7 @@ __all__ = [
     "CartesianController",
     "CartesianOutput",
     "CartesianParams",
+    "ClosingParams",
     "CollisionAvoidanceLimit",
     "CollisionAvoidanceParams",
     "CollisionKinematics",
@@ -106,6 +108,7 @@ __all__ = [
     "DirectionSource",
     "DirectionSourceParams",
     "Distances",
+    "EndStopDetector",
     "FixedDirectionParams",
     "ForceAdaptiveDirectionParams",
     "HandKinematics",
