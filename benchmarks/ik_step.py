@@ -44,9 +44,9 @@ def record_ik_ticks(ticks: int) -> tuple[WholeBodyIK, list[tuple[Any, ...]]]:
     solve = ik.solve
     recorded: list[tuple[Any, ...]] = []
 
-    def recording(kin, q, twist, dt, distances=None, obstacles=None, heading=None):
-        recorded.append((kin, q.copy(), twist.copy(), dt, distances, obstacles, heading))
-        return solve(kin, q, twist, dt, distances, obstacles, heading)
+    def recording(kin, q, twist, dt, distances=None, obstacles=None, heading=None, arm=None):
+        recorded.append((kin, q.copy(), twist.copy(), dt, distances, obstacles, heading, arm))
+        return solve(kin, q, twist, dt, distances, obstacles, heading, arm)
 
     ik.solve = recording  # the benchmark's probe: the controller calls it as its IK
     dt = world.control_dt_s
