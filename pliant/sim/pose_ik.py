@@ -29,7 +29,6 @@ def rotation_error(R_target: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 _POSE_DAMPING = checks.frozen(1e-4 * np.eye(6))  # λ² I of pose_hand's damped least squares
-_BASE_ZEROS = checks.frozen(np.zeros(N_BASE))  # pose_hand's pull leaves the base alone
 
 
 def pose_hand(
@@ -66,31 +65,55 @@ def pose_hand(
     lower, upper = limits
     arm_goal = 0.5 * (lower + upper) if pull_to is None else pull_to
     free_arm = free[N_BASE:]  # (8,) a joint that is not free is never moved, even by the clip
+    clip_all = bool(free_arm.all())  # (every caller's case) clip in place, no np.where
+    # The loop's invariants, and what it writes, made once: the same values as made anew
+    # each iteration, so the same iterates to the bit. The active set's thresholds:
+    held_lower = (lower + 1e-9).tolist()
+    held_upper = (upper - 1e-9).tolist()
+    weights = free.astype(float)  # ``* free`` casts the mask to these 0.0 and 1.0
+    quat_target, quat, local = np.empty(4), np.empty(4), np.empty(3)
+    mujoco.mju_mat2Quat(quat_target, R_target.ravel())
+    error = np.empty(6)  # (position, rotation vector), world, as rotation_error gives it
+    pull = np.zeros(q.shape)  # the null-space pull; its base entries stay zero
+    half = iterations // 2
     q = q.copy()
     for iteration in range(iterations):
         hand = kinematics.evaluate(q)
-        error = np.concatenate(
-            (p_target - hand.p_world_hand, rotation_error(R_target, hand.R_world_hand))
-        )
+        R = hand.R_world_hand
+        mujoco.mju_mat2Quat(quat, R.ravel())
+        mujoco.mju_subQuat(local, quat_target, quat)  # rotation_error(R_target, R)
+        np.subtract(p_target, hand.p_world_hand, out=error[:3])
+        error[3:] = R @ local
         # |x| as sqrt(x·x): what np.linalg.norm computes for a vector, without its overhead
         residual = (math.sqrt(error[:3].dot(error[:3])), math.sqrt(error[3:].dot(error[3:])))
         if residual[0] < 1e-6 and residual[1] < 1e-5:
             break
-        J = hand.J_world * free  # (6, 11), fixed joints zeroed
+        J = hand.J_world * weights  # (6, 11), fixed joints zeroed
         if base_line is not None:  # base x, y as one coordinate along the line
             J[:, 0] = J[:, 0] * base_line[0] + J[:, 1] * base_line[1]
             J[:, 1] = 0.0
         qa = q[N_BASE:]
-        gradient = J.T @ error
-        J[:, N_BASE:][:, (qa <= lower + 1e-9) & (gradient[N_BASE:] < 0.0)] = 0.0
-        J[:, N_BASE:][:, (qa >= upper - 1e-9) & (gradient[N_BASE:] > 0.0)] = 0.0
+        gradient = (J.T @ error)[N_BASE:].tolist()
+        held = [
+            N_BASE + i
+            for i, (x, g, low, high) in enumerate(
+                zip(qa.tolist(), gradient, held_lower, held_upper, strict=True)
+            )
+            if (x <= low and g < 0.0) or (x >= high and g > 0.0)
+        ]
+        if held:  # joints on a bound, pushed further out: they leave the step
+            J[:, held] = 0.0
         JJt = J @ J.T + _POSE_DAMPING
         step = J.T @ np.linalg.solve(JJt, error)
-        if iteration < iterations // 2:
-            pull = np.concatenate((_BASE_ZEROS, arm_goal - qa)) * free
-            step += 0.05 * (pull - J.T @ np.linalg.solve(JJt, J @ pull))
+        if iteration < half:
+            np.subtract(arm_goal, qa, out=pull[N_BASE:])
+            pulled = pull * weights
+            step += 0.05 * (pulled - J.T @ np.linalg.solve(JJt, J @ pulled))
         if base_line is not None:
             step[:2] = step[0] * base_line
         q += step
-        q[N_BASE:] = np.where(free_arm, np.clip(q[N_BASE:], lower, upper), q[N_BASE:])
+        if clip_all:
+            np.clip(qa, lower, upper, out=qa)
+        else:
+            q[N_BASE:] = np.where(free_arm, np.clip(qa, lower, upper), qa)
     return q, residual

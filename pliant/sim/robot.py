@@ -16,6 +16,8 @@ raw-reading convention of ``docs/conventions.md`` (tool side on sensor).
 
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,7 +88,15 @@ def load_robot_spec() -> mujoco.MjSpec:
 
 
 def robot_model() -> mujoco.MjModel:
-    """The compiled scene with the robot alone."""
+    """The compiled scene with the robot alone: a model of its own (a deep copy of one
+    compiled once per process; compiling costs ~20 ms, copying ~0.5 ms, and gives the same
+    model, so every caller may edit its copy freely)."""
+    return copy.copy(_compiled_robot_model())
+
+
+@functools.cache
+def _compiled_robot_model() -> mujoco.MjModel:
+    """The scene compiled once per process (never handed out: :func:`robot_model` copies)."""
     return load_robot_spec().compile()
 
 

@@ -18,9 +18,11 @@ start (:mod:`pliant.sim.stance`) has the hand already on the handle.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
-from collections.abc import Sequence
-from typing import NamedTuple
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from typing import NamedTuple, TypeVar
 
 import mujoco
 import numpy as np
@@ -40,6 +42,7 @@ from pliant.sim.mechanisms import (
     MechanismState,
     Revolute,
     add_mechanism,
+    describe_mechanism,
     goal,
     mechanism_state,
 )
@@ -60,7 +63,7 @@ from pliant.sim.sensors import (
     ForceTorqueNoise,
     ForceTorqueSensor,
 )
-from pliant.sim.stance import Placement, PlacementError, stance
+from pliant.sim.stance import Placement, PlacementError, Stance, stance
 
 ENCODER_GEAR_RATIO = 100.0
 """Motor revolutions per joint revolution seen by the encoders. The paper's arm reads 4096-count
@@ -161,6 +164,59 @@ def _checked(obstacle: Obstacle) -> Obstacle:
     )
 
 
+MODEL_CACHE_SIZE = 8
+"""Compiled worlds a process keeps (by mechanism and obstacles): a benchmark builds the same
+world once per method, one after the other; compiling costs ~25 ms, copying ~1 ms."""
+
+STANCE_CACHE_SIZE = 4096
+"""Starts a process keeps (by mechanism, obstacles, placement and approach): a suite's draw
+finds each trial's start (:func:`pliant.experiments.suites.draw_trial`), and each method's trial
+of it needs that same start again; finding one costs ~150 ms, keeping it a few hundred bytes."""
+
+_MODELS: OrderedDict[str, tuple[mujoco.MjModel, MechanismNames]] = OrderedDict()
+_STANCES: OrderedDict[str, Stance] = OrderedDict()
+
+_Value = TypeVar("_Value")
+
+
+def _remembered(
+    cache: OrderedDict[str, _Value], key: str, make: Callable[[], _Value], size: int
+) -> _Value:
+    """``cache[key]``, made by ``make()`` when missing; the cache keeps the ``size`` most
+    recently used. Only for values that are a function of the key alone: a remembered value
+    is the one ``make()`` would give again, so remembering changes no result."""
+    value = cache.pop(key, None)
+    if value is None:
+        value = make()
+    cache[key] = value
+    while len(cache) > size:
+        cache.popitem(last=False)
+    return value
+
+
+def _compile(
+    mechanism: Mechanism, obstacles: tuple[Obstacle, ...]
+) -> tuple[mujoco.MjModel, MechanismNames]:
+    """The robot's scene with ``mechanism`` and ``obstacles`` added, compiled, and the
+    mechanism's element names (never handed out: each :class:`World` copies the model)."""
+    spec = load_robot_spec()
+    names = add_mechanism(spec, mechanism)
+    static = spec.body(names.static_body)  # at the world origin, unrotated
+    for i, obstacle in enumerate(obstacles):
+        static.add_geom(
+            name=f"obstacle{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=obstacle.half_size_m,
+            pos=obstacle.center_m,
+            rgba=(0.55, 0.45, 0.35, 1.0),
+            contype=FURNITURE_CONTYPE,
+            conaffinity=FURNITURE_CONAFFINITY,
+        )
+    # The fingers meet the moving part only at the grasp, which the spring models.
+    spec.add_exclude(bodyname1=GRIPPER_BODY, bodyname2=names.moving_body)
+    return spec.compile(), names
+
+
 class World:
     """The robot, one mechanism and the grasp, stepped at the control period.
 
@@ -202,23 +258,12 @@ class World:
         self.grasp = grasp if grasp is not None else GraspParams()
         self.noise = noise if noise is not None else ForceTorqueNoise()
         self.seed = seed
-        spec = load_robot_spec()
-        self.names: MechanismNames = add_mechanism(spec, mechanism)
         self.obstacles = tuple(_checked(obstacle) for obstacle in obstacles)
-        static = spec.body(self.names.static_body)  # at the world origin, unrotated
-        for i, obstacle in enumerate(self.obstacles):
-            static.add_geom(
-                name=f"obstacle{i}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=obstacle.half_size_m,
-                pos=obstacle.center_m,
-                rgba=(0.55, 0.45, 0.35, 1.0),
-                contype=FURNITURE_CONTYPE,
-                conaffinity=FURNITURE_CONAFFINITY,
-            )
-        # The fingers meet the moving part only at the grasp, which the spring models.
-        spec.add_exclude(bodyname1=GRIPPER_BODY, bodyname2=self.names.moving_body)
-        self.model = spec.compile()
+        key = repr((describe_mechanism(mechanism), self.obstacles))
+        model, self.names = _remembered(
+            _MODELS, key, lambda: _compile(mechanism, self.obstacles), MODEL_CACHE_SIZE
+        )
+        self.model: mujoco.MjModel = copy.copy(model)  # a deep copy: this world's own
         self.data = mujoco.MjData(self.model)
         timestep = float(self.model.opt.timestep)
         substeps = round(checks.positive("control_dt_s", control_dt_s, 0.1) / timestep)
@@ -252,14 +297,21 @@ class World:
         resolution = np.r_[[BASE_LINEAR_RESOLUTION_M] * 2, joint, LIFT_RESOLUTION_M, [joint] * 7]
         self.encoders = Encoders(resolution)
         goal_joint = (int(self.model.joint(self.names.joint).qposadr[0]), goal(mechanism))
-        self.stance = stance(
-            self.model,
-            self._handle_site,
-            self.placement,
-            standing_side(mechanism),
-            approach,
-            goal_joint,
+        where = self.placement
+        found = _remembered(
+            _STANCES,
+            repr((key, where.forward_m, where.lateral_m, where.yaw_rad, approach)),
+            lambda: stance(
+                self.model,
+                self._handle_site,
+                self.placement,
+                standing_side(mechanism),
+                approach,
+                goal_joint,
+            ),
+            STANCE_CACHE_SIZE,
         )
+        self.stance = Stance(found.q.copy(), found.approach, found.R_handle_grasp.copy())
         self.q_start = self.stance.q
         self._spring.hold(self.stance.R_handle_grasp)
         self.reset()

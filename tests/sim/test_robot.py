@@ -366,3 +366,12 @@ def test_arm_collides_with_furniture() -> None:
     model = spec.compile()
     pairs = _contact_pairs(model, _at(model, STRETCHED))  # arm stretched into the cupboard
     assert frozenset({"finger_left", "cupboard"}) in pairs
+
+
+def test_robot_model_gives_each_caller_a_model_of_its_own() -> None:
+    first, second = robot_model(), robot_model()
+    assert first is not second
+    first.opt.timestep = 0.5
+    first.dof_damping[:] = 7.0
+    assert second.opt.timestep == 0.001
+    assert robot_model().dof_damping.tobytes() == load_robot_spec().compile().dof_damping.tobytes()

@@ -235,3 +235,42 @@ def test_the_world_takes_the_approach_and_holds_the_stance_grasp():
     assert truth.grasp_held
     assert np.linalg.norm(truth.wrench_world[3:]) < 0.3  # [N·m]; π off would release (15 N·m)
     assert np.linalg.norm(truth.wrench_world[:3]) < 3.0
+
+
+def _model_bytes(model):
+    """Every array of a compiled model, as bytes (equal for equal models)."""
+    return {
+        name: value.tobytes()
+        for name in dir(model)
+        if not name.startswith("_") and isinstance(value := getattr(model, name), np.ndarray)
+    }
+
+
+def test_a_remembered_world_is_the_one_built_afresh_and_its_own(monkeypatch):
+    import pliant.sim.world as world_module
+
+    placement = Placement(forward_m=0.03, lateral_m=-0.02, yaw_rad=0.05)
+    first = World(drawer(), placement)
+    found = []  # stance searches made from now on
+    search = world_module.stance
+    monkeypatch.setattr(world_module, "stance", lambda *args: found.append(args) or search(*args))
+    again = World(drawer(), placement)
+    assert not found  # the start and the model were remembered
+    assert again.model is not first.model
+    assert _model_bytes(again.model) == _model_bytes(first.model)
+    assert again.q_start.tobytes() == first.q_start.tobytes()
+    assert again.stance.R_handle_grasp.tobytes() == first.stance.R_handle_grasp.tobytes()
+    # each world owns its model and start: editing one leaves the other and the next alone
+    first.lock_mechanism()
+    first.q_start[0] += 1.0
+    assert again.model.jnt_range[again._joint].tobytes() == again._joint_range.tobytes()
+    third = World(drawer(), placement)
+    assert third.q_start.tobytes() == again.q_start.tobytes()
+    # another placement is another start, searched for
+    World(drawer(), Placement(forward_m=0.031, lateral_m=-0.02, yaw_rad=0.05))
+    assert len(found) == 1
+    world_module._MODELS.clear()
+    world_module._STANCES.clear()
+    fresh = World(drawer(), placement)
+    assert _model_bytes(fresh.model) == _model_bytes(again.model)
+    assert fresh.q_start.tobytes() == again.q_start.tobytes()
