@@ -174,6 +174,7 @@ class MujocoKinematics:
         )
         self._pair_names = tuple(tuple(pair) for pair in collision_pairs)
         self._fromto = np.empty(6)  # mj_geomDistance's nearest points (a, then b)
+        self._points = (self._fromto[:3], self._fromto[3:])  # views of the two
         self._jac_a = np.empty((3, model.nv))  # mj_jac outputs
         self._jac_b = np.empty((3, model.nv))
         self._q_key: bytes | None = None  # q.tobytes() of the last evaluation
@@ -237,6 +238,7 @@ class MujocoKinematics:
         """
         self.evaluate(q)
         model, data, fromto = self._model, self._data, self._fromto
+        point_a, point_b = self._points
         jac_a, jac_b = self._jac_a, self._jac_b
         found_d, found_J, found_pairs = [], [], []
         for index in self._broad_phase.within(data, max_distance_m):
@@ -244,14 +246,14 @@ class MujocoKinematics:
             distance = mujoco.mj_geomDistance(model, data, geom_a, geom_b, max_distance_m, fromto)
             if distance >= max_distance_m:
                 continue
-            segment = fromto[3:] - fromto[:3]  # (3,) nearest point of a to that of b
-            length = float(np.sqrt(segment.dot(segment)))
+            segment = point_b - point_a  # (3,) nearest point of a to that of b
+            length = math.sqrt(segment.dot(segment))
             if length < 1e-12:  # touching: no direction to move apart along
                 continue
             normal = segment * (math.copysign(1.0, distance) / length)
-            mujoco.mj_jac(model, data, jac_a, None, fromto[:3], body_a)
-            mujoco.mj_jac(model, data, jac_b, None, fromto[3:], body_b)
-            row = normal.dot(jac_b - jac_a)  # (nv,)
+            mujoco.mj_jac(model, data, jac_a, None, point_a, body_a)
+            mujoco.mj_jac(model, data, jac_b, None, point_b, body_b)
+            row = normal.dot(np.subtract(jac_b, jac_a, out=jac_b))  # (nv,)
             found_d.append(distance)
             found_J.append(row if self._all_dofs else row[self._dof_index])
             found_pairs.append(self._pair_names[index])

@@ -38,13 +38,13 @@ from pliant.sim.mechanisms import (
     FURNITURE_CONTYPE,
     LatchController,
     Mechanism,
+    MechanismGauge,
     MechanismNames,
     MechanismState,
     Revolute,
     add_mechanism,
     describe_mechanism,
     goal,
-    mechanism_state,
 )
 from pliant.sim.proximity import ProximitySensor
 from pliant.sim.robot import (
@@ -284,6 +284,7 @@ class World:
         self._gripper = self.robot.gripper_body_id
         self._moving = self.model.body(self.names.moving_body).id
         self._contacts = RobotContacts(self.model)
+        self._gauge = MechanismGauge(self.model, self.names)
         self._proximity = ProximitySensor(self.model, self.names)
         self._base_act = self.model.actuator_actadr[self.robot.base_actuator_ids]  # (3,)
         self._views = _Views(self.data, self)
@@ -473,11 +474,11 @@ class World:
     def truth(self) -> GroundTruth:
         """Ground truth for evaluation only; never feed it to the controller."""
         return GroundTruth(
-            mechanism=mechanism_state(self.model, self.data, self.names),
+            mechanism=self._gauge.state(self.data),
             wrench_world=self._grasp_wrench.copy(),
             grasp_held=self.grasp_held,
             collisions=self.collisions(),
-            q=self.data.qpos[self.robot.qpos_adr].copy(),
+            q=self._views.qpos_robot.copy(),
         )
 
     def self_clearance_m(self) -> float:

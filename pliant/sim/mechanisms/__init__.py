@@ -41,6 +41,7 @@ from pliant.sim.mechanisms.schema import describe_mechanism, load_mechanism, mec
 from pliant.sim.mechanisms.spec import PANEL_M, Latch, Mechanism, Prismatic, Revolute, goal
 from pliant.sim.mechanisms.state import (
     ArticulationTruth,
+    MechanismGauge,
     MechanismState,
     articulation_truth,
     mechanism_state,
@@ -58,6 +59,7 @@ __all__ = [
     "Latch",
     "LatchController",
     "Mechanism",
+    "MechanismGauge",
     "MechanismNames",
     "MechanismState",
     "Prismatic",

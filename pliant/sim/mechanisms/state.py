@@ -25,30 +25,48 @@ class MechanismState(NamedTuple):
 def mechanism_state(
     model: mujoco.MjModel, data: mujoco.MjData, names: MechanismNames
 ) -> MechanismState:
-    """The mechanism's state from ``data.qpos``/``qvel``.
+    """The mechanism's state from ``data.qpos``/``qvel`` (:meth:`MechanismGauge.state`)."""
+    return MechanismGauge(model, names).state(data)
 
-    Recomputes the kinematics of ``data`` (``mj_kinematics``, ``mj_comPos``; the simulation
-    state is unchanged) so that the handle pose matches q. The tangent is the column of the
-    handle site's Jacobian for the mechanism's dof, normalised; its norm (1 for a slide, the
-    radius for a hinge) converts q into the arc length.
+
+class MechanismGauge:
+    """The mechanism's state in the datas of one model, its ids looked up once (a trial reads
+    it every few ticks).
+
+    Args:
+        model: the compiled model holding the mechanism.
+        names: the mechanism's element names in it.
     """
-    joint = model.joint(names.joint)
-    dof, qadr = int(joint.dofadr[0]), int(joint.qposadr[0])
-    site = model.site(names.handle_site).id
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    jacp = np.zeros((3, model.nv))  # (3, nv)
-    mujoco.mj_jacSite(model, data, jacp, None, site)
-    column = jacp[:, dof]  # (3,)
-    scale = float(np.linalg.norm(column))
-    q = float(data.qpos[qadr])
-    return MechanismState(
-        q=q,
-        qdot=float(data.qvel[dof]),
-        p_world_handle=data.site_xpos[site].copy(),
-        t_world_handle=column / scale,
-        arc_length_m=q * scale,
-    )
+
+    def __init__(self, model: mujoco.MjModel, names: MechanismNames) -> None:
+        self._model = model
+        joint = model.joint(names.joint)
+        self._dof, self._qadr = int(joint.dofadr[0]), int(joint.qposadr[0])
+        self._site = model.site(names.handle_site).id
+        self._jacp = np.zeros((3, model.nv))  # (3, nv) mj_jacSite's output
+
+    def state(self, data: mujoco.MjData) -> MechanismState:
+        """The mechanism's state from ``data.qpos``/``qvel``.
+
+        Recomputes the kinematics of ``data`` (``mj_kinematics``, ``mj_comPos``; the
+        simulation state is unchanged) so that the handle pose matches q. The tangent is the
+        column of the handle site's Jacobian for the mechanism's dof, normalised; its norm (1
+        for a slide, the radius for a hinge) converts q into the arc length.
+        """
+        model, dof, site = self._model, self._dof, self._site
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, self._jacp, None, site)
+        column = self._jacp[:, dof]  # (3,)
+        scale = float(np.linalg.norm(column))
+        q = float(data.qpos[self._qadr])
+        return MechanismState(
+            q=q,
+            qdot=float(data.qvel[dof]),
+            p_world_handle=data.site_xpos[site].copy(),
+            t_world_handle=column / scale,
+            arc_length_m=q * scale,
+        )
 
 
 class ArticulationTruth(NamedTuple):

@@ -1,6 +1,7 @@
 """Tests of pliant.sim.mechanisms.state.
 
 mechanism_state: handle paths are circles about the hinge and lines along the slide.
+MechanismGauge: one gauge read again and again gives each state as afresh.
 articulation_truth: the joint's type and axis, the handle's circle, as the specs say.
 start_force_n: latch or friction, weight and spring at closed, as a force at the handle.
 """
@@ -15,6 +16,7 @@ from hypothesis import given
 
 from pliant.experiments.families import HorizontalHingeFamily
 from pliant.sim.mechanisms import (
+    MechanismGauge,
     Prismatic,
     Revolute,
     articulation_truth,
@@ -176,3 +178,30 @@ def test_start_force_of_an_oven_door_adds_little_of_its_weight() -> None:
     hold = max(door.friction_nm, door.latch.breakaway_force_n * r) / r
     lean = door.mass_kg * 9.81 * (door.leaf_size_m[0] / 2.0 - door.hinge_offset_m) / r
     assert start_force_n(door) == pytest.approx(hold + lean, rel=0.02)
+
+
+def test_a_gauge_read_again_and_again_gives_each_state_as_afresh() -> None:
+    """Its ids and its Jacobian buffer are kept across reads: no read leaks into the next,
+    and the arrays it returns are its own."""
+    mech = Revolute(
+        hinge_axis=(0.0, 0.0, 1.0),
+        hinge_point_m=(0.8, 0.1, 1.2),
+        handle_radius_m=0.37,
+        opening_range_rad=2.5,
+        front_normal=(-1.0, 0.0, 0.0),
+    )
+    model, data, names = build(mech)
+    gauge = MechanismGauge(model, names)
+    states, copies = [], []
+    for q in (1.2, 0.0, 0.4, 2.5):
+        data.qpos[0] = q
+        data.qvel[0] = -q
+        states.append(gauge.state(data))
+        copies.append([np.array(value, copy=True) for value in states[-1]])
+        fresh = MechanismGauge(model, names).state(data)
+        for got, want in zip(states[-1], fresh, strict=True):
+            assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
+        assert states[-1].q == q and states[-1].qdot == -q
+    for state, copy in zip(states, copies, strict=True):  # later reads changed no earlier one
+        for value, kept in zip(state, copy, strict=True):
+            assert np.asarray(value).tobytes() == kept.tobytes()
