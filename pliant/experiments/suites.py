@@ -9,7 +9,8 @@ devices (Sec. III-C) and wider than its protocol. Trial i is drawn from its own 
 ``FAMILIES[i % len(FAMILIES)]`` (round robin, so the families are balanced); ``families=``
 selects the trials of some families out of the same suite.
 
-**Reachability redraw.** Each trial's World is built once at generation time. When no start
+**Reachability redraw.** Each trial's start is checked once at generation time (what building
+its World would find, :func:`pliant.sim.world.start_failure`). When no start
 is valid (:class:`pliant.sim.stance.PlacementError`: the hand cannot reach the handle, a joint
 would start on its limit, the robot would start touching something or with its arm closer than
 :data:`pliant.sim.stance.START_CLEARANCE_M` to its body), the placement is drawn again from the
@@ -42,7 +43,7 @@ from pliant.experiments.families import (
 from pliant.experiments.trial import TrialSpec
 from pliant.sim.mechanisms import Mechanism
 from pliant.sim.stance import Placement, PlacementError
-from pliant.sim.world import World
+from pliant.sim.world import start_failure as world_start_failure
 
 # --- robot and controller
 FORWARD_M = 0.10  # placement offsets ~ U[-0.10, 0.10] m, forward and lateral
@@ -98,12 +99,11 @@ def draw_placement(rng: np.random.Generator) -> Placement:
 
 
 def start_failure(mechanism: Mechanism, placement: Placement) -> str | None:
-    """Why no valid start exists from ``placement`` (the failed constraint), or None."""
-    try:
-        World(mechanism, placement)
-    except PlacementError as error:
-        return error.constraint
-    return None
+    """Why no valid start exists from ``placement`` (the failed constraint), or None: what
+    building the trial's World would say (:func:`pliant.sim.world.start_failure`, without
+    choosing the start, which the trial's World does)."""
+    failure = world_start_failure(mechanism, placement)
+    return None if failure is None else failure.constraint
 
 
 def draw_trial(seed: int, index: int) -> SuiteTrial:
@@ -192,7 +192,7 @@ def suite_trials(
     workers: int = 1,
 ) -> list[SuiteTrial]:
     """:func:`suite` with each trial's draws (:class:`SuiteTrial`), drawn by ``workers``
-    processes (each draw builds a World per placement to check its reach, ~1 s): the same
+    processes (each draw checks a start per placement, tens to hundreds of ms): the same
     trials, in the same order, for any number of workers."""
     workers = checks.positive_int("workers", workers)
     definition = suite_def(name)

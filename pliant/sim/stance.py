@@ -9,6 +9,7 @@ heading fixed), then the placement's offsets, then an arm-only pose IK back onto
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -180,16 +181,8 @@ def stance(
             candidate (reach, joint limit, contact, clearance) or ``approach``.
     """
     data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    moving = frozenset({int(model.site_bodyid[handle_site])})
-    robot = RobotContacts(model).robot_bodies
-    static = frozenset(
-        int(b)
-        for g, b in enumerate(model.geom_bodyid)
-        if b != 0 and b not in robot and b not in moving and model.geom_contype[g]
-    )
-    p_handle = data.site_xpos[handle_site].copy()
-    R_handle = data.site_xmat[handle_site].reshape(3, 3).copy()
+    handle = _closed_handle(model, handle_site, data)
+    p_handle, R_handle, static, moving = handle
     path = []
     if goal is not None:
         for fraction in PATH_FRACTIONS:
@@ -205,35 +198,103 @@ def stance(
     names = APPROACHES if approach == "auto" else (approach,)
     tried, valid = [], []
     for name in names:
-        for a in approach_directions(R_handle, name):
-            for sign in (1.0, -1.0):
-                R_grasp = grasp_frame(a, sign * R_handle[:, 2])
-                candidate = _candidate(model, p_handle, R_grasp, placement, side, static)._replace(
-                    approach=name
-                )
-                tried.append(candidate)
-                if candidate.failure is None:
-                    candidate = _along_the_path(model, candidate, R_handle, path, side, moving)
-                    seed = 0
-                    while not candidate.follows and seed < RESEEDS:
-                        seed += 1
-                        other = _candidate(model, p_handle, R_grasp, placement, side, static, seed)
-                        if other.failure is None:
-                            other = _along_the_path(
-                                model, other._replace(approach=name), R_handle, path, side, moving
-                            )
-                            candidate = max(candidate, other, key=_followed)  # ties: the first
-                    valid.append(candidate)
+        for candidate in _first_poses(model, handle, name, placement, side):
+            tried.append(candidate)
+            if candidate.failure is None:
+                R_grasp = candidate.R_world_grasp
+                candidate = _along_the_path(model, candidate, R_handle, path, side, moving)
+                seed = 0
+                while not candidate.follows and seed < RESEEDS:
+                    seed += 1
+                    other = _candidate(model, p_handle, R_grasp, placement, side, static, seed)
+                    if other.failure is None:
+                        other = _along_the_path(
+                            model, other._replace(approach=name), R_handle, path, side, moving
+                        )
+                        candidate = max(candidate, other, key=_followed)  # ties: the first
+                valid.append(candidate)
         if any(_comfortable(c) for c in valid):
             break  # a later approach cannot be preferred (see below)
     if valid:
         best = max(valid, key=lambda c: _preference(c, names))
         return Stance(best.q, best.approach, R_handle.T @ best.R_world_grasp)
+    raise _no_start(tried, approach, R_handle)
+
+
+def start_failure(
+    model: mujoco.MjModel,
+    handle_site: int,
+    placement: Placement,
+    side: np.ndarray,
+    approach: str = "auto",
+) -> PlacementError | None:
+    """The error :func:`stance` would raise (no valid start), or None when it would find one.
+
+    Whether a valid start exists does not depend on the goal: :func:`stance` follows valid
+    starts along the path only to choose among them. So this poses the starts in the order of
+    :func:`stance` up to the first valid one and stops there, without following it, reseeding
+    or choosing (a suite's reachability check: a fraction of the cost of :func:`stance`). The
+    arguments are those of :func:`stance`.
+    """
+    handle = _closed_handle(model, handle_site, mujoco.MjData(model))
+    tried = []
+    for name in APPROACHES if approach == "auto" else (approach,):
+        for candidate in _first_poses(model, handle, name, placement, side):
+            if candidate.failure is None:
+                return None
+            tried.append(candidate)
+    return _no_start(tried, approach, handle.R_world)
+
+
+class _Handle(NamedTuple):
+    """The handle of a world in its initial (closed) state, and the furniture around it."""
+
+    p_world: np.ndarray  # (3,) [m]
+    R_world: np.ndarray  # (3, 3)
+    static: frozenset[int]  # colliding bodies fixed to the world, not the robot's (ids)
+    moving: frozenset[int]  # the body of the handle (id)
+
+
+def _closed_handle(model: mujoco.MjModel, handle_site: int, data: mujoco.MjData) -> _Handle:
+    """The handle and furniture of ``model`` (``data``: a fresh data, its kinematics computed
+    here at the initial state)."""
+    mujoco.mj_kinematics(model, data)
+    moving = frozenset({int(model.site_bodyid[handle_site])})
+    robot = RobotContacts(model).robot_bodies
+    static = frozenset(
+        int(b)
+        for g, b in enumerate(model.geom_bodyid)
+        if b != 0 and b not in robot and b not in moving and model.geom_contype[g]
+    )
+    return _Handle(
+        data.site_xpos[handle_site].copy(),
+        data.site_xmat[handle_site].reshape(3, 3).copy(),
+        static,
+        moving,
+    )
+
+
+def _first_poses(
+    model: mujoco.MjModel, handle: _Handle, name: str, placement: Placement, side: np.ndarray
+) -> Iterator[_Candidate]:
+    """The starts of approach ``name``, as :func:`stance` poses them first (from the nominal
+    stance's posture), direction by direction and roll by roll, each posed when asked for."""
+    for a in approach_directions(handle.R_world, name):
+        for sign in (1.0, -1.0):
+            R_grasp = grasp_frame(a, sign * handle.R_world[:, 2])
+            yield _candidate(
+                model, handle.p_world, R_grasp, placement, side, handle.static
+            )._replace(approach=name)
+
+
+def _no_start(tried: list[_Candidate], approach: str, R_handle: np.ndarray) -> PlacementError:
+    """Why none of the ``tried`` starts (all invalid) is a start: the failure of the best, or
+    the lack of any ``approach`` to the bar of ``R_handle`` (3, 3)."""
     if not tried:
-        raise PlacementError(
+        return PlacementError(
             "approach", f"no {approach} approach to a bar along {R_handle[:, 2].round(2)}"
         )
-    raise max(tried, key=lambda c: c.score).failure
+    return max(tried, key=lambda c: c.score).failure  # all failed: each has its failure
 
 
 def _followed(candidate: _Candidate) -> tuple[bool, int, float]:

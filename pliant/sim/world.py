@@ -64,6 +64,7 @@ from pliant.sim.sensors import (
     ForceTorqueSensor,
 )
 from pliant.sim.stance import Placement, PlacementError, Stance, stance
+from pliant.sim.stance import start_failure as stance_failure
 
 ENCODER_GEAR_RATIO = 100.0
 """Motor revolutions per joint revolution seen by the encoders. The paper's arm reads 4096-count
@@ -169,9 +170,9 @@ MODEL_CACHE_SIZE = 8
 world once per method, one after the other; compiling costs ~25 ms, copying ~1 ms."""
 
 STANCE_CACHE_SIZE = 4096
-"""Starts a process keeps (by mechanism, obstacles, placement and approach): a suite's draw
-finds each trial's start (:func:`pliant.experiments.suites.draw_trial`), and each method's trial
-of it needs that same start again; finding one costs ~150 ms, keeping it a few hundred bytes."""
+"""Starts a process keeps (by mechanism, obstacles, placement and approach): each method's
+trial of a suite trial needs the same start, a benchmark's worker builds several of them;
+finding a start costs 0.1–3 s, keeping it a few hundred bytes."""
 
 _MODELS: OrderedDict[str, tuple[mujoco.MjModel, MechanismNames]] = OrderedDict()
 _STANCES: OrderedDict[str, Stance] = OrderedDict()
@@ -215,6 +216,30 @@ def _compile(
     # The fingers meet the moving part only at the grasp, which the spring models.
     spec.add_exclude(bodyname1=GRIPPER_BODY, bodyname2=names.moving_body)
     return spec.compile(), names
+
+
+def start_failure(
+    mechanism: Mechanism,
+    placement: Placement | None = None,
+    approach: str = "auto",
+    obstacles: Sequence[Obstacle] = (),
+) -> PlacementError | None:
+    """The PlacementError a :class:`World` of these would raise (no valid start), or None
+    when it would find a start: without choosing the start (:func:`pliant.sim.stance.
+    start_failure`), a fraction of the cost of building the World. The arguments are the
+    World's."""
+    obstacles = tuple(_checked(obstacle) for obstacle in obstacles)
+    key = repr((describe_mechanism(mechanism), obstacles))
+    model, names = _remembered(
+        _MODELS, key, lambda: _compile(mechanism, obstacles), MODEL_CACHE_SIZE
+    )
+    model = copy.copy(model)  # the search reads it: a copy keeps the remembered one pristine
+    try:
+        side = standing_side(mechanism)
+    except PlacementError as error:
+        return error
+    where = placement if placement is not None else Placement()
+    return stance_failure(model, model.site(names.handle_site).id, where, side, approach)
 
 
 class World:

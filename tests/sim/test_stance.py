@@ -14,12 +14,14 @@ from pliant.sim.contacts import RobotContacts
 from pliant.sim.mechanisms import (
     PRESETS,
     Revolute,
+    add_mechanism,
     cupboard_door,
     drawer,
     microwave_door,
     translated,
 )
-from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices
+from pliant.sim.mechanisms import goal as mechanism_goal
+from pliant.sim.robot import GRASP_SITE, JOINTS, Q_READY, RobotIndices, load_robot_spec
 from pliant.sim.stance import (
     BASE_FURNITURE_CLEARANCE_M,
     CONSTRAINTS,
@@ -30,6 +32,7 @@ from pliant.sim.stance import (
     Stance,
     _candidate,
     stance,
+    start_failure,
 )
 from pliant.sim.world import World, standing_side
 from tests.sim.helpers import angle_between, compiled_world
@@ -485,3 +488,32 @@ def test_a_placement_too_far_back_is_refused_with_the_residual():
 def test_a_handle_3_m_up_is_refused_as_out_of_reach():
     error = _refusal(translated(drawer(), (0.0, 0.0, 2.25)))
     assert error.constraint == "reach"
+
+
+@pytest.mark.parametrize(
+    ("mech", "placement", "approach"),
+    [
+        (drawer(), Placement(), "auto"),  # a valid start, the first one posed
+        (SIDE_DOOR, Placement(0.1, -0.1, 0.26), "auto"),
+        (drawer(), Placement(forward_m=-0.3, lateral_m=-0.3), "auto"),  # reach or joint limit
+        (dataclasses.replace(HIGH_DRAWER, handle_standoff_m=0.035), Placement(), "below"),
+        (dataclasses.replace(HIGH_DRAWER, handle_position_m=(0.765, 0.0, 0.5)), None, "above"),
+        (cupboard_door(), Placement(), "oblique"),  # no such approach to a vertical bar
+    ],
+)
+def test_start_failure_is_the_error_stance_raises_or_none(mech, placement, approach):
+    """With and without a goal: whether a start exists does not depend on the path."""
+    model, handle = compiled_world(mech)
+    placement = Placement() if placement is None else placement
+    side = standing_side(mech)
+    failure = start_failure(model, handle, placement, side, approach)
+    joint = add_mechanism(load_robot_spec(), mech).joint  # as named in compiled_world's model
+    goal = (int(model.joint(joint).qposadr[0]), mechanism_goal(mech))
+    for path in (None, goal):
+        try:
+            stance(model, handle, placement, side, approach, path)
+        except PlacementError as error:
+            assert failure is not None
+            assert (failure.constraint, failure.message) == (error.constraint, error.message)
+        else:
+            assert failure is None

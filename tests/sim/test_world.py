@@ -17,6 +17,7 @@ from pliant.sim.world import (
     Obstacle,
     World,
     standing_side,
+    start_failure,
 )
 
 NO_NOISE = ForceTorqueNoise(0.0, 0.0, 0.0, 0.0)
@@ -274,3 +275,27 @@ def test_a_remembered_world_is_the_one_built_afresh_and_its_own(monkeypatch):
     fresh = World(drawer(), placement)
     assert _model_bytes(fresh.model) == _model_bytes(again.model)
     assert fresh.q_start.tobytes() == again.q_start.tobytes()
+
+
+SLIDING_LID = dataclasses.replace(  # its front faces up and it has no hinge: nowhere to stand
+    drawer(), axis=(0.0, 0.0, 1.0), front_normal=None, handle_position_m=(0.765, 0.0, 0.85)
+)
+
+
+@pytest.mark.parametrize(
+    ("mech", "placement"),
+    [
+        (drawer(), Placement(0.05, 0.02, -0.1)),
+        (drawer(), Placement(forward_m=-0.3, lateral_m=-0.3)),
+        (SLIDING_LID, None),
+    ],
+)
+def test_start_failure_is_what_building_the_world_raises_or_none(mech, placement):
+    failure = start_failure(mech, placement)
+    try:
+        World(mech, placement)
+    except PlacementError as error:
+        assert failure is not None
+        assert (failure.constraint, failure.message) == (error.constraint, error.message)
+    else:
+        assert failure is None
