@@ -221,6 +221,20 @@ class MujocoKinematics:
         self._q_key = key
         return self._last
 
+    def posed(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`evaluate` for a loop over many configurations (the set-up's pose IK): the
+        site position (3,), orientation (3, 3) and Jacobian (6, n) at ``q`` (n,) as views of
+        this object's buffers (the Jacobian not necessarily contiguous), valid until its next
+        call; no copies, nothing kept for a repeated ``q``."""
+        model, data = self._model, self._data
+        self._qpos[self._qpos_index] = q
+        self._q_key = None  # the data no longer hold the last evaluation's q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site_id)
+        jac = self._jac if self._all_dofs else self._jac[:, self._dof_index]
+        return self._site_xpos, self._site_R, jac
+
     @property
     def collision_pairs(self) -> tuple[tuple[str, str], ...]:
         """The geom-name pairs :meth:`distances` checks."""

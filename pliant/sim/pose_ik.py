@@ -74,23 +74,28 @@ def pose_hand(
     quat_target, quat, local = np.empty(4), np.empty(4), np.empty(3)
     mujoco.mju_mat2Quat(quat_target, R_target.ravel())
     error = np.empty(6)  # (position, rotation vector), world, as rotation_error gives it
+    error_p, error_r = error[:3], error[3:]
     pull = np.zeros(q.shape)  # the null-space pull; its base entries stay zero
+    # The Jacobian of the free joints, column-major like MujocoKinematics.evaluate's: the
+    # BLAS products below (and so their last bits) depend on the layout.
+    J = np.empty((6, len(q)), order="F")
+    if base_line is not None:
+        along_x, along_y = base_line.tolist()
     half = iterations // 2
     q = q.copy()
     for iteration in range(iterations):
-        hand = kinematics.evaluate(q)
-        R = hand.R_world_hand
+        p, R, jacobian = kinematics.posed(q)
         mujoco.mju_mat2Quat(quat, R.ravel())
         mujoco.mju_subQuat(local, quat_target, quat)  # rotation_error(R_target, R)
-        np.subtract(p_target, hand.p_world_hand, out=error[:3])
-        error[3:] = R @ local
+        np.subtract(p_target, p, out=error_p)
+        error_r[...] = R @ local
         # |x| as sqrt(x·x): what np.linalg.norm computes for a vector, without its overhead
-        residual = (math.sqrt(error[:3].dot(error[:3])), math.sqrt(error[3:].dot(error[3:])))
+        residual = (math.sqrt(error_p.dot(error_p)), math.sqrt(error_r.dot(error_r)))
         if residual[0] < 1e-6 and residual[1] < 1e-5:
             break
-        J = hand.J_world * weights  # (6, 11), fixed joints zeroed
+        np.multiply(jacobian, weights, out=J)  # fixed joints zeroed
         if base_line is not None:  # base x, y as one coordinate along the line
-            J[:, 0] = J[:, 0] * base_line[0] + J[:, 1] * base_line[1]
+            J[:, 0] = J[:, 0] * along_x + J[:, 1] * along_y
             J[:, 1] = 0.0
         qa = q[N_BASE:]
         gradient = (J.T @ error)[N_BASE:].tolist()
@@ -113,7 +118,7 @@ def pose_hand(
             step[:2] = step[0] * base_line
         q += step
         if clip_all:
-            np.clip(qa, lower, upper, out=qa)
+            qa.clip(lower, upper, out=qa)
         else:
             q[N_BASE:] = np.where(free_arm, np.clip(qa, lower, upper), qa)
     return q, residual

@@ -169,6 +169,27 @@ def test_repeated_q_returns_the_cached_read_only_result(model) -> None:
     np.testing.assert_array_equal(kin.evaluate(q).J_world, first.J_world)
 
 
+@pytest.mark.parametrize("joints", [JOINTS, MANIPULATOR_JOINTS])
+def test_posed_is_evaluate_without_copies_and_forgets_the_cached_q(model, joints) -> None:
+    kin = MujocoKinematics(model, joints=joints, collision_pairs=SELF_COLLISION_PAIRS)
+    reference = MujocoKinematics(model, joints=joints, collision_pairs=SELF_COLLISION_PAIRS)
+    rng = np.random.default_rng(8)
+    q, other = (_random_q(model, rng)[-len(joints) :] for _ in range(2))
+    kin.evaluate(q)  # cached ...
+    p, R, J = kin.posed(other)  # ... then the data moved to another q
+    want = reference.evaluate(other)
+    for got, expected in ((p, want.p_world_hand), (R, want.R_world_hand), (J, want.J_world)):
+        assert got.tobytes() == np.ascontiguousarray(expected).tobytes()
+    # what evaluate, distances and the gravity torque give at q is q's again, not other's
+    again = kin.evaluate(q)
+    assert again.J_world.tobytes() == reference.evaluate(q).J_world.tobytes()
+    kin.posed(other)
+    near, near_too = kin.distances(q, 0.3), reference.distances(q, 0.3)
+    assert near.distance_m.size and near.J.tobytes() == near_too.J.tobytes()
+    kin.posed(other)
+    assert kin.gravity_torque(q).tobytes() == reference.gravity_torque(q).tobytes()
+
+
 def test_gravity_torque_matches_the_world_model(model) -> None:
     from pliant.sim.mechanisms import drawer
     from pliant.sim.world import World

@@ -118,6 +118,8 @@ def test_pose_hand_reaches_a_reachable_pose_and_reports_the_residual(hand):
     assert residual[0] < 1e-6 and residual[1] < 1e-5
     np.testing.assert_allclose(np.linalg.norm(reached.p_world_hand - target[0]), residual[0])
     assert angle_between(reached.R_world_hand, target[1]) == pytest.approx(residual[1], abs=1e-9)
+    error = rotation_error(target[1], reached.R_world_hand)  # the error the loop drives to 0
+    assert residual[1] == math.sqrt(error.dot(error))
 
 
 def test_pose_hand_does_not_clip_a_fixed_joint_outside_the_limits(hand):
