@@ -7,17 +7,19 @@ in this process, times [ms]:
   start exists, :func:`pliant.sim.world.start_failure`; a whole World in an older tree), with
   nothing remembered from before;
 - ``build``: :func:`pliant.experiments.trial.build_world` of the drawn spec right after, in
-  the same process (as ``pliant bench --workers 1`` and each method's trial of the spec do:
-  what the world remembers of the draw: the compiled model, :data:`pliant.sim.world.
-  MODEL_CACHE_SIZE`; in an older tree whose draw found the start, the start too);
+  the same process, as with ``pliant bench --workers 1`` (the draw's compiled model is
+  remembered, :data:`pliant.sim.world.MODEL_CACHE_SIZE`; an older tree remembers nothing);
 - ``build_cold``: the same with nothing remembered (a worker process that did not draw it);
+- ``build_again``: the spec built once more (a worker's next method's trial of the spec);
 - ``controller``: :func:`pliant.experiments.trial.trial_controller` on that world;
 - ``save``: :meth:`pliant.experiments.trial.TrialResult.save_series` of a 10 s series (1000
   samples of every field of :data:`pliant.experiments.recording.SERIES_SHAPES`, smooth
   signals, compressing like a trial's).
 
 ``trial_fixed_cost_ms`` is draw + build + save (issue 11's measure), ``..._cold`` with
-build_cold. Medians over the trials; each trial's figures with ``--json``.
+build_cold, ``repeat_fixed_cost_ms`` build_again + controller + save (what each further
+method's trial of a drawn spec costs besides its loop). Medians over the trials; each trial's
+figures with ``--json``.
 
 Usage::
 
@@ -86,15 +88,18 @@ def measure(seed: int, index: int, folder: Path) -> dict[str, float]:
     _, controller = timed_ms(lambda: trial_controller(drawn.spec, world))
     forget()
     _, build_cold = timed_ms(lambda: build_world(drawn.spec))
+    _, build_again = timed_ms(lambda: build_world(drawn.spec))
     save = save_ms(folder)
     return {
         "draw": draw,
         "build": build,
         "build_cold": build_cold,
+        "build_again": build_again,
         "controller": controller,
         "save": save,
         "trial_fixed_cost_ms": draw + build + save,
         "trial_fixed_cost_cold_ms": draw + build_cold + save,
+        "repeat_fixed_cost_ms": build_again + controller + save,
     }
 
 
