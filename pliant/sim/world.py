@@ -245,6 +245,11 @@ def start_failure(
 class World:
     """The robot, one mechanism and the grasp, stepped at the control period.
 
+    A process compiles the world of a mechanism and obstacles once and finds the start of a
+    placement and approach once (:data:`MODEL_CACHE_SIZE`, :data:`STANCE_CACHE_SIZE`): a World
+    built again from the same arguments gets its own copy of the same model and start, to the
+    bit, in milliseconds.
+
     Args:
         mechanism: the device to operate.
         placement: where the robot stands relative to the nominal stance.
