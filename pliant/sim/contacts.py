@@ -69,13 +69,20 @@ class RobotContacts:
         return tuple(pairs)
 
     def clearance_m(
-        self, data: mujoco.MjData, bodies: frozenset[int], cap_m: float, body_only: bool = False
+        self,
+        data: mujoco.MjData,
+        bodies: frozenset[int],
+        cap_m: float,
+        body_only: bool = False,
+        geoms: tuple[int, ...] | None = None,
     ) -> float:
         """The smallest distance between the robot (``body_only``: its base, column and torso,
-        not the arm) and the geoms of ``bodies`` (ids) in ``data`` [m], at most ``cap_m`` (≤ 0
-        in contact)."""
+        not the arm; ``geoms``: these robot geoms (ids) alone) and the geoms of ``bodies``
+        (ids) in ``data`` [m], at most ``cap_m`` (≤ 0 in contact)."""
         model, fromto = self._model, self._fromto
         robot = self._body_geoms if body_only else self._robot_geoms
+        if geoms is not None:
+            robot = geoms
         other = [g for g in self._colliding if model.geom_bodyid[g] in bodies]
         clearance = cap_m
         for a in robot:

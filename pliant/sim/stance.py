@@ -21,6 +21,7 @@ from pliant.sim.approaches import APPROACHES, approach_directions, grasp_frame
 from pliant.sim.contacts import SELF_CLEARANCE_CAP_M, RobotContacts
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.pose_ik import pose_hand
+from pliant.sim.proximity import ARM_PROXIMITY_LINKS
 from pliant.sim.robot import GRASP_SITE, JOINTS, N_ARM, N_BASE, Q_READY, RobotIndices
 
 NOMINAL_REACH_M = 0.76
@@ -62,6 +63,13 @@ would stand the chassis in a chest's plinth to reach over its lid with a bent wr
 
 BACK_OFF_STEPS = 4
 """Times the nominal stance may back the base away from the furniture and re-pose the arm."""
+
+PATH_ARM_CLEARANCE_M = 0.03
+"""Along the path the arm's watched links (:data:`pliant.sim.proximity.ARM_PROXIMITY_LINKS`)
+keep this far from the static furniture [m]: the controller's arm obstacle damper holds them
+2 cm away (``pliant.experiments.params.ARM_OBSTACLE_DAMPER``), and its path between the
+waypoints is not the set-up IK's. A posture that needs them closer stalls the hand there: a
+forearm skimming a cupboard's bottom panel with the leaf pushed in."""
 
 PATH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
 """Where along the way to the goal the stance poses the grasp again (shares of the goal)."""
@@ -213,14 +221,22 @@ def stance(
                 )
                 tried.append(candidate)
                 if candidate.failure is None:
-                    candidate = _along_the_path(model, candidate, R_handle, path, side, moving)
+                    candidate = _along_the_path(
+                        model, candidate, R_handle, path, side, moving, static
+                    )
                     seed = 0
                     while not candidate.follows and seed < RESEEDS:
                         seed += 1
                         other = _candidate(model, p_handle, R_grasp, placement, side, static, seed)
                         if other.failure is None:
                             other = _along_the_path(
-                                model, other._replace(approach=name), R_handle, path, side, moving
+                                model,
+                                other._replace(approach=name),
+                                R_handle,
+                                path,
+                                side,
+                                moving,
+                                static,
                             )
                             candidate = max(candidate, other, key=_followed)  # ties: the first
                     valid.append(candidate)
@@ -279,6 +295,7 @@ def _along_the_path(
     path: list[_Waypoint],
     side: np.ndarray,
     moving: frozenset[int],
+    static: frozenset[int],
 ) -> _Candidate:
     """``candidate`` scored also along the motion (:func:`stance`): the same grasp is posed on
     the handle at each waypoint in turn, from the pose at the one before, as the controller's
@@ -287,7 +304,8 @@ def _along_the_path(
     towards or away from the device along ``side`` as its follow law would (the larger margin
     wins). Its score becomes the smallest of its
     start's score and the waypoints' joint margins and clearances; it does not ``follow`` if
-    a waypoint is out of reach or the robot touches something static there: a wrist under a
+    a waypoint is out of reach or the robot touches something there, or its arm comes within
+    :data:`PATH_ARM_CLEARANCE_M` of the static furniture (``static``, body ids): a wrist under a
     pushed drawer's handle meets the carcass's bottom panel as the drawer goes in, an arm
     reaching round a cupboard's side meets its panel as the door swings in. The moving part is
     left out (the base's obstacle damper backs away from a leaf swinging towards it)."""
@@ -298,6 +316,7 @@ def _along_the_path(
     limits = (lower + PLACEMENT_MARGIN_RAD, upper - PLACEMENT_MARGIN_RAD)
     kinematics = MujocoKinematics(model, GRASP_SITE, JOINTS)
     contacts = RobotContacts(model)
+    watched = tuple(model.geom(name).id for name in ARM_PROXIMITY_LINKS)
     data = mujoco.MjData(model)
     arm_only = np.r_[[False] * N_BASE, [True] * N_ARM]
     with_base = np.r_[True, True, False, [True] * N_ARM]
@@ -316,6 +335,9 @@ def _along_the_path(
             data.qpos[robot.qpos_adr] = posed
             mujoco.mj_forward(model, data)
             if contacts.contacts(data, ignored=moving):
+                continue
+            cap = PATH_ARM_CLEARANCE_M
+            if contacts.clearance_m(data, static, cap, geoms=watched) < cap:
                 continue
             margin = _margin(posed, lower, upper, contacts.self_clearance_m(data))
             if best is None or margin > best[0]:

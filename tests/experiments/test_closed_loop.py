@@ -110,6 +110,17 @@ def test_a_trial_of_each_new_family_opens_with_small_perpendicular_force(name):
     assert result.metrics["persistent_f_perp_n"] < 1.0
 
 
+def test_a_door_pushed_into_a_cupboard_just_above_its_shelf_opens():
+    """`standard`'s door_pushed-0539: the handle 9 cm above the carcass's bottom panel, pushed
+    60° in. Held the way whose wrist hangs under the hand, the forearm met the panel's edge
+    and the arm's obstacle damper held the hand at 0.81 rad until the time limit; the stance's
+    path check now holds it the other way round."""
+    trial = draw_trial(suite_def("standard").seed, 539)
+    result = run_trial(trial.spec)
+    assert result.outcome == "opened", result.reason
+    assert result.metrics["persistent_f_perp_n"] < 1.0
+
+
 @pytest.mark.parametrize("handle_z_m", [0.25, 1.45])
 def test_drawers_at_the_ends_of_the_height_range_open(handle_z_m):
     """The preset drawer with its handle 0.25 m or 1.45 m above the floor: the torso lift

@@ -9,13 +9,16 @@ import numpy as np
 import pytest
 
 from pliant.errors import ParameterError, PliantError
+from pliant.sim import stance as stance_module
 from pliant.sim.approaches import APPROACHES, OBLIQUE_RAD, approach_directions, grasp_frame
 from pliant.sim.contacts import RobotContacts
 from pliant.sim.mechanisms import (
     PRESETS,
+    Latch,
     Revolute,
     cupboard_door,
     drawer,
+    goal,
     microwave_door,
     translated,
 )
@@ -485,3 +488,44 @@ def test_a_placement_too_far_back_is_refused_with_the_residual():
 def test_a_handle_3_m_up_is_refused_as_out_of_reach():
     error = _refusal(translated(drawer(), (0.0, 0.0, 2.25)))
     assert error.constraint == "reach"
+
+
+LOW_PUSHED_DOOR = Revolute(
+    hinge_axis=np.array([0.0, 0.0, 1.0]),
+    hinge_point_m=np.array([0.8, -0.56, 1.083]),
+    handle_radius_m=0.56,
+    opening_range_rad=2.1,
+    front_normal=np.array([-1.0, 0.0, 0.0]),
+    mass_kg=3.26,
+    friction_nm=0.29,
+    damping_nm_s_rad=0.39,
+    latch=Latch(breakaway_force_n=8.2, zone=0.023),
+    pushed=True,
+    hinge_offset_m=0.0073,
+    goal_rad=math.pi / 3,
+    leaf_size_m=np.array([0.023, 0.592, 0.824]),
+    leaf_axial_offset_m=0.306,
+    handle_length_m=0.164,
+    handle_standoff_m=0.038,
+    carcass_size_m=np.array([0.832, 0.868, 0.860]),
+    carcass_center_m=np.array([1.234, -0.144, 1.389]),
+)  # `standard`'s door_pushed-0539: the handle 9 cm above the carcass's bottom panel
+
+
+def test_a_pushed_door_just_above_its_shelf_is_held_so_the_forearm_clears_the_shelf(monkeypatch):
+    """Pushing a door 60° into a cupboard whose bottom panel is 9 cm under the handle: held
+    with one roll, the wrist hangs under the hand and the forearm comes within a few mm of the
+    panel as the leaf goes in (the controller's arm damper then holds the hand 0.8 rad short).
+    The path check, which keeps the arm :data:`PATH_ARM_CLEARANCE_M` from the furniture, takes
+    the other roll; without it (a clearance of 0) the stance took the one that skims."""
+    model, handle = compiled_world(LOW_PUSHED_DOOR)
+    goal_joint = (int(model.joint("mech/joint").qposadr[0]), goal(LOW_PUSHED_DOOR))
+    placement = Placement(0.1, -0.045, 0.047)
+    side = standing_side(LOW_PUSHED_DOOR)
+    chosen = stance(model, handle, placement, side, "auto", goal_joint)
+    monkeypatch.setattr(stance_module, "PATH_ARM_CLEARANCE_M", 0.0)
+    unchecked = stance(model, handle, placement, side, "auto", goal_joint)
+    assert chosen.approach == unchecked.approach == "front"
+    # the grasp's z along the bar one way, then the other: the hand rolled by 180°
+    z_chosen, z_unchecked = chosen.R_handle_grasp[:, 2], unchecked.R_handle_grasp[:, 2]
+    np.testing.assert_allclose(z_chosen, -z_unchecked, atol=1e-9)
