@@ -165,7 +165,7 @@ def bench(
         picked = None if families is None else [name.strip() for name in families.split(",")]
         suite_def(suite)  # a bad name fails here, before any output
         writable("--out", out)  # once the input is known good, before drawing the suite
-        drawing = f"drawing suite {suite} (a World per trial, to check its reach)"
+        drawing = f"drawing suite {suite} (checking that each trial has a start)"
         if not common.progress_console.is_terminal:
             progress(drawing)
         with common.progress_console.status(drawing):
