@@ -130,6 +130,19 @@ def estimator(
     return StallProbeParams(gated) if probe else gated
 
 
+def quick_estimator(
+    d0: ArrayLike,
+    v_d_m_s: float = V_D_M_S,
+    window_s: float = T_MA_S,
+    nominal_dt_s: float = 1e-3,
+) -> StallProbeParams:
+    """The ``quick`` direction estimator in the stall probe, as :func:`estimator`: the gated
+    estimator plus the coherence rule (:meth:`DirectionEstimatorParams.quick`: a full window
+    whose smoothed motion has coherence >= 0.8 at >= 0.2·v_d, the hand doing positive work, is
+    trusted before the 10 mm of the displacement gate; docs/controller.md §2)."""
+    return StallProbeParams(DirectionEstimatorParams.quick(window_s, d0, v_d_m_s, nominal_dt_s))
+
+
 def operator(
     direction: DirectionSourceParams,
     v_d_m_s: float = V_D_M_S,

@@ -27,6 +27,26 @@ when eq. (3) drops the stiffness across a new estimate the force that a held lat
 across it pushes the hand sideways for a moment, and an unlimited SMA follows that release. The
 output is always a unit vector: the new estimate, the held one exactly, or one turned towards
 the new estimate from the held one.
+
+An optional **coherence rule** (the ``quick`` preset, :meth:`DirectionEstimatorParams.quick`)
+lets the estimate trust the motion before the displacement gate opens, as soon as the SMA's
+window says that the mechanism moves. With ``ṡ`` the measured velocity smoothed by a
+first-order low-pass of time constant ``τ_c`` (the encoders' count noise removed, the motion
+kept), the window's **coherence**
+
+    c(t) = |∫_{t−T_MA}^{t} ṡ dτ| / ∫_{t−T_MA}^{t} |ṡ| dτ  ∈ [0, 1]
+
+is 1 for a straight motion and at most 1/2 for any back-and-forth whose period fits in the
+window (a closed loop is at least twice as long as its diameter). An estimate is then also
+taken when the window is full (``T_MA`` since reset), ``c >= min_coherence``,
+``|ṗ_filt| >= coherent_min_speed_m_s`` and the hand did positive work on the mechanism over
+the window, ``−∫ f · ṗ_m dτ > 0`` (``f`` the contact force on the hand): a hand that the
+mechanism pushes back (the elastic give of a grasp or a held latch letting go, a lid's weight)
+is not opening it. Once the push along the held direction has reached
+``coherent_max_push_n`` the rule is off until reset: the mechanism is held by a catch, whose
+first motion mixes the hand's elastic release with the path, and the estimate waits for the
+displacement gate as without the rule. The reversal, retreat and turn-rate gates apply as
+before.
 """
 
 from __future__ import annotations
@@ -41,6 +61,9 @@ from pliant.control import checks, inputs, paths
 from pliant.control.checks import ArrayLike
 from pliant.control.sma import MovingAverage, MovingAverageParams
 from pliant.errors import ParameterError
+
+_NO_FORCE = np.zeros(3)  # the compiled step's force when the caller gives none
+_NO_FORCE.setflags(write=False)
 
 # The bits of tick_kernels.estimator_step's result (there as UPDATED, GREW, TRUSTED; here
 # without importing numba).
@@ -79,6 +102,23 @@ GATED_MIN_DISPLACEMENT_M = 0.01
 """Net hand displacement before the ``gated`` estimator trusts the measurement [m]: above the
 ~5 mm a compliant hand gives against a stuck 20 N latch, plus encoder noise."""
 
+QUICK_MIN_SPEED_FRACTION = 0.2
+"""The ``quick`` estimator's coherence rule (:meth:`DirectionEstimatorParams.quick`) trusts a
+filtered speed above this fraction of v_d (docs/controller.md §2)."""
+
+QUICK_MIN_COHERENCE = 0.8
+"""Coherence of the window's smoothed motion from which the ``quick`` estimator trusts it:
+above the 1/2 that bounds any back-and-forth within the window (docs/controller.md §2)."""
+
+QUICK_MAX_PUSH_N = 40.0
+"""Push along the held direction [N] from which the ``quick`` estimator's coherence rule is off
+for the run: the stall probe's start force (:class:`~pliant.control.probe.StallProbeParams`),
+so that the rule never takes over from the probe's sweep (docs/controller.md §2)."""
+
+QUICK_COHERENCE_TIME_S = 0.02
+"""Time constant τ_c of the low-pass the coherence smooths the hand's velocity with [s]
+(docs/controller.md §2)."""
+
 GATED_MAX_TURN_RATE_RAD_S = 1.0
 """The fastest the ``gated`` estimate turns once trusted [rad/s]: five times the fastest turn
 of a handle's path in the suites (v_d = 0.05 m/s on a 0.25 m radius: 0.2 rad/s), yet slow
@@ -90,10 +130,11 @@ enough that the hand's sideways give when eq. (3) drops the stiffness across a n
 class DirectionEstimatorParams:
     """Parameters of the motion-direction estimate (Sec. II-C, III-B).
 
-    Three presets: :meth:`gated` (the ``gated`` method of the benchmarks and the documented
-    default: speed gate 0.4·v_d, 10 mm displacement gate, 1 rad/s turn limit), :meth:`paper`
-    (the plain estimator of the paper) and :meth:`robust` (the field defaults below, which do
-    not depend on v_d). They are chosen for commanded speeds ``v_d`` in [0.01, 0.05] m/s
+    Four presets: :meth:`gated` (the ``gated`` method of the benchmarks and the documented
+    default: speed gate 0.4·v_d, 10 mm displacement gate, 1 rad/s turn limit), :meth:`quick`
+    (``gated`` with the coherence rule: coherence 0.8 at 0.2·v_d), :meth:`paper` (the plain
+    estimator of the paper) and :meth:`robust` (the field defaults below, which do not depend
+    on v_d). They are chosen for commanded speeds ``v_d`` in [0.01, 0.05] m/s
     (Sec. III-C).
 
     Attributes:
@@ -130,6 +171,15 @@ class DirectionEstimatorParams:
             to judge).
         max_turn_rate_rad_s: the fastest a trusted estimate may turn [rad/s], > 0 (``inf``, the
             default: no limit). The first estimate that replaces d0 is not limited.
+        min_coherence: the coherence rule (module docstring): the window's coherence ``c``
+            from which an estimate is taken although the displacement or speed gate holds, in
+            [0, 1]; 0 (the default) disables the rule.
+        coherent_min_speed_m_s: the filtered speed ``|ṗ_filt|`` the coherence rule needs
+            [m/s], > 0.
+        coherent_max_push_n: the push ``−f · d`` along the held direction [N], > 0, from
+            which the coherence rule is off until reset (``inf``: never).
+        coherence_time_s: time constant τ_c of the low-pass ``ṡ`` that ``c`` is computed from
+            [s], > 0.
         nominal_dt_s: expected control period [s], > 0; sizes the SMA buffer only.
     """
 
@@ -142,6 +192,10 @@ class DirectionEstimatorParams:
     max_turn_rad: float = math.pi / 2
     reject_retreat: bool = True
     max_turn_rate_rad_s: float = math.inf
+    min_coherence: float = 0.0
+    coherent_min_speed_m_s: float = 0.002
+    coherent_max_push_n: float = math.inf
+    coherence_time_s: float = QUICK_COHERENCE_TIME_S
     nominal_dt_s: float = 1e-3
     cos_max_turn: float = field(init=False, repr=False)
 
@@ -162,6 +216,12 @@ class DirectionEstimatorParams:
             set_(self, "max_turn_rate_rad_s", checks.positive("max_turn_rate_rad_s", rate))
         set_(self, "max_turn_rad", checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
+        set_(self, "min_coherence", checks.non_negative("min_coherence", self.min_coherence, 1.0))
+        for name in ("coherent_min_speed_m_s", "coherence_time_s"):
+            set_(self, name, checks.positive(name, getattr(self, name)))
+        push = self.coherent_max_push_n
+        if not (isinstance(push, (int, float)) and push == math.inf):  # inf: never off
+            set_(self, "coherent_max_push_n", checks.positive("coherent_max_push_n", push))
 
     @classmethod
     def gated(
@@ -178,6 +238,28 @@ class DirectionEstimatorParams:
             min_speed_m_s=GATED_MIN_SPEED_FRACTION * v_d,
             min_displacement_m=GATED_MIN_DISPLACEMENT_M,
             max_turn_rate_rad_s=GATED_MAX_TURN_RATE_RAD_S,
+            nominal_dt_s=nominal_dt_s,
+        )
+
+    @classmethod
+    def quick(
+        cls, window_s: float, d0: ArrayLike, v_d_m_s: float, nominal_dt_s: float = 1e-3
+    ) -> DirectionEstimatorParams:
+        """The ``quick`` estimator for an attractor speed ``v_d_m_s`` [m/s], > 0: the gates of
+        :meth:`gated` and the coherence rule, coherence :data:`QUICK_MIN_COHERENCE` at
+        :data:`QUICK_MIN_SPEED_FRACTION` · v_d, τ_c :data:`QUICK_COHERENCE_TIME_S`, off from a
+        push of :data:`QUICK_MAX_PUSH_N` (docs/controller.md §2)."""
+        v_d = checks.positive("v_d_m_s", v_d_m_s)
+        return cls(
+            window_s,
+            d0,
+            min_speed_m_s=GATED_MIN_SPEED_FRACTION * v_d,
+            min_displacement_m=GATED_MIN_DISPLACEMENT_M,
+            max_turn_rate_rad_s=GATED_MAX_TURN_RATE_RAD_S,
+            min_coherence=QUICK_MIN_COHERENCE,
+            coherent_min_speed_m_s=QUICK_MIN_SPEED_FRACTION * v_d,
+            coherent_max_push_n=QUICK_MAX_PUSH_N,
+            coherence_time_s=QUICK_COHERENCE_TIME_S,
             nominal_dt_s=nominal_dt_s,
         )
 
@@ -253,22 +335,30 @@ class DirectionEstimator:
     """Measured hand velocity → unit motion direction ``d`` (Sec. II-C, III-B, module docs).
 
     Per step: the measured velocity ``ṗ_m`` is integrated into the net displacement; set to
-    zero if ``|ṗ_m| < deadzone_m_s``; averaged by the SMA into ``ṗ_filt``. If the displacement
-    gate is open and ``|ṗ_filt| >= min_speed_m_s``, ``u = ṗ_filt / |ṗ_filt|`` becomes the new
-    direction unless the reversal or the retreat gate rejects it; otherwise the held direction
-    is returned (the same array object). Inputs must be finite: the supervisor screens them
-    upstream.
+    zero if ``|ṗ_m| < deadzone_m_s``; averaged by the SMA into ``ṗ_filt`` (with the coherence
+    rule the same window also averages the low-passed ``ṡ``, ``|ṡ|`` and ``f · ṗ_m``). If the
+    displacement gate is open and ``|ṗ_filt| >= min_speed_m_s``, or the coherence rule holds,
+    ``u = ṗ_filt / |ṗ_filt|`` becomes the new direction unless the reversal or the retreat gate
+    rejects it; otherwise the held direction is returned (the same array object). Inputs must
+    be finite: the supervisor screens them upstream.
 
-    State: the SMA window, the net displacement, the held direction and whether it is trusted.
+    State: the SMA window, the net displacement, the held direction and whether it is trusted;
+    with the coherence rule the low-pass ``ṡ``, the time since reset, the last coherence and
+    whether the push has turned the rule off.
     """
 
     def __init__(self, params: DirectionEstimatorParams, compiled: bool | None = None) -> None:
         self.params = params
         compiled = paths.chosen(compiled)
+        self._coherence_rule = params.min_coherence > 0.0
+        # with the coherence rule the window also holds ṡ (3), |ṡ| and f · ṗ_m
+        size = 8 if self._coherence_rule else 3
         self._sma = MovingAverage(
-            MovingAverageParams(params.window_s, size=3, nominal_dt_s=params.nominal_dt_s),
+            MovingAverageParams(params.window_s, size=size, nominal_dt_s=params.nominal_dt_s),
             compiled,
         )
+        self._coherent_speed_sq = params.coherent_min_speed_m_s**2
+        self._inv_tau = 1.0 / params.coherence_time_s
         self._kernels = self._sma._kernels
         self._deadzone_sq = params.deadzone_m_s**2
         self._min_speed_sq = params.min_speed_m_s**2
@@ -289,6 +379,10 @@ class DirectionEstimator:
                 float(self._reject_retreat),
                 self._turn_rate,
                 self._min_dot,
+                params.min_coherence,
+                self._coherent_speed_sq,
+                self._inv_tau,
+                params.coherent_max_push_n,
             )
         )
         self.reset()
@@ -311,11 +405,23 @@ class DirectionEstimator:
         self._trusted = False
         self._gate_open = self._min_disp_sq == 0.0
         self._disp = [0.0, 0.0, 0.0]  # (3,) ∫ ṗ_m dt since reset [m]
+        self._smooth = [0.0, 0.0, 0.0]  # (3,) the coherence rule's low-pass ṡ [m/s]
+        self._elapsed = 0.0  # time since reset [s]
+        self._coherence = 0.0  # the window's coherence after the last step
+        self._pushed = False  # the push reached coherent_max_push_n: the rule is off
         self._sma.reset()
-        if self._kernels is not None:  # displacement, held, trusted, gate open, scratch
-            self._state = np.zeros(11)
+        if self._kernels is not None:  # tick_kernels.estimator_step's layout
+            self._state = np.zeros(30)
             self._state[3:6] = direction
             self._state[7] = float(self._gate_open)
+
+    @property
+    def coherence(self) -> float:
+        """The coherence ``c`` of the window after the last step (module docstring), in [0, 1];
+        0 without the coherence rule and until the smoothed velocity is non-zero."""
+        if self._kernels is not None:
+            return float(self._state[28])
+        return self._coherence
 
     @property
     def displacement_m(self) -> np.ndarray:
@@ -340,7 +446,9 @@ class DirectionEstimator:
                 as a vector, another shape raises ParameterError.
             p_world_hand: hand position (3,) [m]; unused (the SMA needs only the velocity),
                 accepted so that every :class:`DirectionSource` is called alike.
-            f_world: contact force on the hand (3,) [N]; unused, as ``p_world_hand``.
+            f_world: contact force the environment exerts on the hand (3,) [N], finite; the
+                coherence rule's work (None: no work, so the rule never holds); unused without
+                the rule.
 
         Returns:
             The direction (unit, shape (3,)), ``ṗ_filt`` and whether the direction is trusted.
@@ -350,7 +458,7 @@ class DirectionEstimator:
         if type(v_world_hand) is not np.ndarray or v_world_hand.shape != (3,):  # the slow path
             v_world_hand = inputs.vector("v_world_hand", v_world_hand, 3, "m/s")
         if self._kernels is not None:
-            return self._compiled_step(dt, v_world_hand)
+            return self._compiled_step(dt, v_world_hand, f_world)
         vx, vy, vz = v_world_hand.tolist()
         disp = self._disp
         disp[0] += vx * dt
@@ -361,13 +469,18 @@ class DirectionEstimator:
                 disp[0] * disp[0] + disp[1] * disp[1] + disp[2] * disp[2] >= self._min_disp_sq
             )
         if vx * vx + vy * vy + vz * vz < self._deadzone_sq:  # Sec. III-B deadzone
-            v_filtered = self._sma.step(dt, (0.0, 0.0, 0.0))
+            sample = (0.0, 0.0, 0.0)
         else:
-            v_filtered = self._sma.step(dt, (vx, vy, vz))
-        if self._gate_open:
+            sample = (vx, vy, vz)
+        if self._coherence_rule:
+            v_filtered, coherent = self._coherent_step(dt, sample, f_world)
+        else:
+            v_filtered = self._sma.step(dt, sample)
+            coherent = False
+        if self._gate_open or coherent:
             fx, fy, fz = v_filtered.tolist()
             speed_sq = fx * fx + fy * fy + fz * fz
-            if speed_sq >= self._min_speed_sq:
+            if coherent or speed_sq >= self._min_speed_sq:
                 inv = 1.0 / math.sqrt(speed_sq)
                 ux, uy, uz = fx * inv, fy * inv, fz * inv  # d_filt of Sec. II-C
                 hx, hy, hz = self._held
@@ -383,11 +496,55 @@ class DirectionEstimator:
                     self._trusted = True
         return DirectionEstimate(self._direction, v_filtered, self._trusted)
 
-    def _compiled_step(self, dt: float, v_world_hand: np.ndarray) -> DirectionEstimate:
+    def _coherent_step(
+        self, dt: float, sample: tuple[float, float, float], f_world: np.ndarray | None
+    ) -> tuple[np.ndarray, bool]:
+        """The SMA's step with the coherence rule: the deadzoned velocity ``sample`` (3,)
+        [m/s] into the low-pass ``ṡ`` (gain ``1 − exp(−dt / τ_c)``), the window of
+        (sample, ṡ, |ṡ|, f · sample) → ṗ_filt (3,) [m/s] and whether the rule holds."""
+        self._elapsed += dt
+        a = -math.expm1(-dt * self._inv_tau)
+        s = self._smooth
+        s[0] += a * (sample[0] - s[0])
+        s[1] += a * (sample[1] - s[1])
+        s[2] += a * (sample[2] - s[2])
+        sx, sy, sz = s
+        px, py, pz = sample
+        if f_world is None:
+            power = 0.0
+        else:
+            gx, gy, gz = f_world.tolist()
+            power = gx * px + gy * py + gz * pz  # the environment's power on the hand [W]
+            hx, hy, hz = self._held
+            if -(gx * hx + gy * hy + gz * hz) >= self.params.coherent_max_push_n:
+                self._pushed = True
+        mean = self._sma.step(
+            dt, (px, py, pz, sx, sy, sz, math.sqrt(sx * sx + sy * sy + sz * sz), power)
+        )
+        vx, vy, vz, mx, my, mz, path, work = mean.tolist()
+        net = math.sqrt(mx * mx + my * my + mz * mz)
+        # |Σ ṡ dt| <= Σ |ṡ| dt; min() only clips the round-off of the two sums
+        self._coherence = min(1.0, net / path) if path > 0.0 else 0.0
+        coherent = (
+            not self._pushed
+            and self._elapsed >= self.params.window_s
+            and path > 0.0
+            and net >= self.params.min_coherence * path
+            and vx * vx + vy * vy + vz * vz >= self._coherent_speed_sq
+            and work < 0.0  # the hand's work on the mechanism is −Σ f · ṗ_m dt > 0
+        )
+        return mean[:3], coherent
+
+    def _compiled_step(
+        self, dt: float, v_world_hand: np.ndarray, f_world: np.ndarray | None
+    ) -> DirectionEstimate:
         """:meth:`step` through :func:`pliant.control.tick_kernels.estimator_step` (float64
-        (3,) velocity)."""
+        (3,) velocity and force, None: zero)."""
         v_filtered = np.empty(3)
-        status = self._kernels.estimator_step(dt, v_world_hand, *self._kernel_state(), v_filtered)
+        f = _NO_FORCE if f_world is None else f_world
+        status = self._kernels.estimator_step(
+            dt, v_world_hand, f, *self._kernel_state(), v_filtered
+        )
         direction, trusted = self._kernel_result(status)
         return DirectionEstimate(direction, v_filtered, trusted)
 

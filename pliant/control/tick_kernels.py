@@ -19,10 +19,14 @@ State layouts (the blocks own the arrays; a kernel updates them in place):
 - SMA (:func:`sma_step`): ``ring`` (size + 1, buffer): row 0 the sample periods, rows 1.. the
   samples times their periods; ``sums`` (size + 1,): Σ dt, then Σ v dt; ``ints`` (3,) int64:
   the ring index of the oldest sample, the number of samples, the ring's capacity (≤ buffer).
-- Estimator (:func:`estimator_step`): ``constants`` (8,): window [s], deadzone² [m²/s²], min
+- Estimator (:func:`estimator_step`): ``constants`` (12,): window [s], deadzone² [m²/s²], min
   speed² [m²/s²], min displacement² [m²], reject reversal (1/0), reject retreat (1/0), max turn
-  rate [rad/s] (inf: none), min dot; ``state`` (11,): net displacement (3) [m], held direction
-  (3), trusted (1/0), displacement gate open (1/0), scratch (3).
+  rate [rad/s] (inf: none), min dot, min coherence (0: no coherence rule), the rule's min
+  speed² [m²/s²], 1 / τ_c [1/s], the rule's max push [N]; ``state`` (30,): net displacement
+  (3) [m], held direction (3), trusted (1/0), displacement gate open (1/0), the SMA's sample
+  (8: the deadzoned velocity, then with the coherence rule ṡ, |ṡ| and f · ṗ_m), the low-pass
+  ṡ (3) [m/s], the SMA's mean (8), the time since reset [s], the coherence, the rule off by
+  the push (1/0). The SMA's ring has 4 rows without the coherence rule, 9 with it.
 
 Every kernel is compiled on first use and cached on disk (``cache=True``), as those of
 :mod:`pliant.control.kernels`. Importing this module imports numba.
@@ -170,6 +174,7 @@ def turned_towards(
 def estimator_step(
     dt: float,
     v: np.ndarray,
+    f: np.ndarray,
     constants: np.ndarray,
     ring: np.ndarray,
     sums: np.ndarray,
@@ -178,9 +183,9 @@ def estimator_step(
     v_filtered: np.ndarray,
 ) -> int:
     """:meth:`pliant.control.estimator.DirectionEstimator.step` for the measured velocity
-    ``v`` (3,) [m/s]: ṗ_filt into ``v_filtered`` (3,), the direction into ``state[3:6]``
-    (module docstring for the layouts); the bits :data:`UPDATED`, :data:`GREW`,
-    :data:`TRUSTED`."""
+    ``v`` (3,) [m/s] and the contact force ``f`` (3,) [N] (read by the coherence rule only):
+    ṗ_filt into ``v_filtered`` (3,), the direction into ``state[3:6]`` (module docstring for
+    the layouts); the bits :data:`UPDATED`, :data:`GREW`, :data:`TRUSTED`."""
     vx, vy, vz = v[0], v[1], v[2]
     state[0] += vx * dt
     state[1] += vy * dt
@@ -189,16 +194,46 @@ def estimator_step(
         state[0] * state[0] + state[1] * state[1] + state[2] * state[2] >= constants[3]
     ):
         state[7] = 1.0
-    sample = state[8:11]
+    sample = state[8 : 8 + ring.shape[0] - 1]  # 3, or 8 with the coherence rule
     if vx * vx + vy * vy + vz * vz < constants[1]:  # Sec. III-B deadzone
         sample[0], sample[1], sample[2] = 0.0, 0.0, 0.0
     else:
         sample[0], sample[1], sample[2] = vx, vy, vz
-    status = sma_step(dt, sample, constants[0], ring, sums, ints, v_filtered)
-    if state[7] != 0.0:
+    coherent = False
+    if constants[8] > 0.0:  # DirectionEstimator._coherent_step
+        state[27] += dt
+        a = -math.expm1(-dt * constants[10])
+        state[16] += a * (sample[0] - state[16])
+        state[17] += a * (sample[1] - state[17])
+        state[18] += a * (sample[2] - state[18])
+        sx, sy, sz = state[16], state[17], state[18]
+        px, py, pz = sample[0], sample[1], sample[2]
+        sample[3], sample[4], sample[5] = sx, sy, sz
+        sample[6] = math.sqrt(sx * sx + sy * sy + sz * sz)
+        sample[7] = f[0] * px + f[1] * py + f[2] * pz  # the environment's power on the hand
+        if -(f[0] * state[3] + f[1] * state[4] + f[2] * state[5]) >= constants[11]:
+            state[29] = 1.0
+        mean = state[19:27]
+        status = sma_step(dt, sample, constants[0], ring, sums, ints, mean)
+        mvx, mvy, mvz = mean[0], mean[1], mean[2]
+        v_filtered[0], v_filtered[1], v_filtered[2] = mvx, mvy, mvz
+        mx, my, mz, path = mean[3], mean[4], mean[5], mean[6]
+        net = math.sqrt(mx * mx + my * my + mz * mz)
+        state[28] = min(1.0, net / path) if path > 0.0 else 0.0
+        coherent = (
+            state[29] == 0.0
+            and state[27] >= constants[0]
+            and path > 0.0
+            and net >= constants[8] * path
+            and mvx * mvx + mvy * mvy + mvz * mvz >= constants[9]
+            and mean[7] < 0.0
+        )
+    else:
+        status = sma_step(dt, sample, constants[0], ring, sums, ints, v_filtered)
+    if state[7] != 0.0 or coherent:
         fx, fy, fz = v_filtered[0], v_filtered[1], v_filtered[2]
         speed_sq = fx * fx + fy * fy + fz * fz
-        if speed_sq >= constants[2]:
+        if coherent or speed_sq >= constants[2]:
             inv = 1.0 / math.sqrt(speed_sq)
             ux, uy, uz = fx * inv, fy * inv, fz * inv  # d_filt of Sec. II-C
             hx, hy, hz = state[3], state[4], state[5]
@@ -412,7 +447,7 @@ def operator_step(
     ``out[18:21]``, the direction into ``estimate[3:6]``), :func:`operator_tail`; returns the
     estimator's bits. ``out`` (22,) as :func:`operator_tail`'s."""
     condition_step(dt, reading, R, conditioning, out)
-    status = estimator_step(dt, v, constants, ring, sums, ints, estimate, out[18:21])
+    status = estimator_step(dt, v, out[0:3], constants, ring, sums, ints, estimate, out[18:21])
     operator_tail(dt, estimate[3:6], v_d_m_s, tables, project, translation, omega, out)
     return status
 

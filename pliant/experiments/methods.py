@@ -44,6 +44,10 @@ def _gated(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
     return defaults.estimator(d0, v_d, window)
 
 
+def _quick(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
+    return defaults.quick_estimator(d0, v_d, window)
+
+
 def _plain_sma(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
     return DirectionEstimatorParams.paper(window, d0)
 
@@ -68,6 +72,12 @@ METHODS: dict[str, Method] = {
             "ours: the paper's method, gated estimator (displacement, speed, turn), stall probe",
             True,
             _gated,
+        ),
+        Method(
+            "quick",
+            "ours: gated, and a full window of coherent motion doing work is trusted at once",
+            True,
+            _quick,
         ),
         Method(
             "paper", "the paper's method: plain SMA estimate, projection eq. (3)", True, _plain_sma

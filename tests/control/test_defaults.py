@@ -17,6 +17,10 @@ from pliant.control.estimator import (
     GATED_MAX_TURN_RATE_RAD_S,
     GATED_MIN_DISPLACEMENT_M,
     GATED_MIN_SPEED_FRACTION,
+    QUICK_COHERENCE_TIME_S,
+    QUICK_MAX_PUSH_N,
+    QUICK_MIN_COHERENCE,
+    QUICK_MIN_SPEED_FRACTION,
     DirectionEstimatorParams,
 )
 from pliant.control.operator import MechanismOperator, OperatorParams
@@ -55,6 +59,10 @@ def test_v_d_and_t_ma_defaults_lie_in_the_papers_ranges() -> None:
         f"Our parameter set: {GATED_MIN_DISPLACEMENT_M * 1e3:g} mm",
         f"takes {GATED_MIN_SPEED_FRACTION:g} v_d",
         f"{GATED_MAX_TURN_RATE_RAD_S:g} rad/s in gated",
+        f"c = |∫ ṡ dτ| / ∫ |ṡ| dτ ≥ {QUICK_MIN_COHERENCE:g}",
+        f"τ_c = {QUICK_COHERENCE_TIME_S * 1e3:g} ms",
+        f"|ṗ_filt| ≥ {QUICK_MIN_SPEED_FRACTION:g} v_d (2–10 mm/s)",
+        f"has reached {QUICK_MAX_PUSH_N:g} N (the stall probe's",
         f"v_d = {defaults.V_D_M_S} m/s within [{defaults.PAPER_V_D_RANGE_M_S[0]}, "
         f"{defaults.PAPER_V_D_RANGE_M_S[1]}] m/s",
         f"T_MA = {defaults.T_MA_S} s within [{defaults.PAPER_T_MA_RANGE_S[0]}, "
@@ -149,3 +157,23 @@ def test_the_defaults_import_without_a_simulator():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert float(out.stdout) == defaults.MASS_KG
+
+
+def test_quick_estimator_is_the_quick_preset_in_the_gated_probe() -> None:
+    probe = defaults.quick_estimator([0.0, -1.0, -1.0], v_d_m_s=0.02, window_s=0.8)
+    gated = defaults.estimator([0.0, -1.0, -1.0], v_d_m_s=0.02, window_s=0.8)
+    assert isinstance(probe, StallProbeParams)
+    assert (probe.start_force_n, probe.full_force_n, probe.cone_rad, probe.period_s) == (
+        gated.start_force_n,
+        gated.full_force_n,
+        gated.cone_rad,
+        gated.period_s,
+    )
+    estimator = probe.inner
+    same = DirectionEstimatorParams.quick(0.8, [0.0, -1.0, -1.0], 0.02)
+    assert estimator.min_coherence == same.min_coherence == QUICK_MIN_COHERENCE
+    assert estimator.coherent_min_speed_m_s == pytest.approx(QUICK_MIN_SPEED_FRACTION * 0.02)
+    assert estimator.coherent_max_push_n == QUICK_MAX_PUSH_N == probe.start_force_n
+    assert estimator.min_displacement_m == GATED_MIN_DISPLACEMENT_M
+    with pytest.raises(ParameterError, match="v_d_m_s"):
+        defaults.quick_estimator([1, 0, 0], v_d_m_s=0.0)

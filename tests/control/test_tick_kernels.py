@@ -110,30 +110,55 @@ def velocities(draw_size: int = 300):
     return st.lists(st.one_of(moving, still), min_size=1, max_size=draw_size)
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(
-    preset=st.sampled_from(("gated", "paper", "robust")),
+    preset=st.sampled_from(("gated", "quick", "paper", "robust")),
     window_s=st.floats(0.01, 0.3),
     d0=arrays(np.float64, 3, elements=st.floats(-1.0, 1.0)).filter(
         lambda v: np.linalg.norm(v) > 1e-3
     ),
     drift=arrays(np.float64, 3, elements=st.floats(-0.05, 0.05)),
     noise=velocities(),
+    push=st.one_of(st.none(), arrays(np.float64, 3, elements=st.floats(-60.0, 60.0))),
 )
-def test_the_estimator_kernel_is_the_direction_estimator(preset, window_s, d0, drift, noise):
-    if preset == "gated":
-        params = DirectionEstimatorParams.gated(window_s, d0, 0.03)
+def test_the_estimator_kernel_is_the_direction_estimator(preset, window_s, d0, drift, noise, push):
+    """Every preset, ``quick``'s coherence rule too (a force against the drift, or along it,
+    or none; above 40 N it turns the rule off)."""
+    if preset in ("gated", "quick"):
+        params = getattr(DirectionEstimatorParams, preset)(window_s, d0, 0.03)
     else:
         params = getattr(DirectionEstimatorParams, preset)(window_s, d0)
     compiled, reference = both(lambda c: DirectionEstimator(params, compiled=c))
     for v in noise:
         for _ in range(3):  # a steady drift with the noise: the gates open and the SMA turns
-            a, b = compiled.step(DT, v + drift), reference.step(DT, v + drift)
+            a = compiled.step(DT, v + drift, None, push)
+            b = reference.step(DT, v + drift, None, push)
             assert_close(a.direction, b.direction)
             assert_close(a.v_filtered, b.v_filtered)
             assert a.trusted == b.trusted
             assert not a.direction.flags.writeable
+            assert compiled.coherence == pytest.approx(reference.coherence, abs=TOLERANCE)
     assert_close(compiled.displacement_m, reference.displacement_m)
+
+
+@pytest.mark.parametrize("push_n", [5.0, 45.0])
+def test_the_estimator_kernel_follows_the_coherence_rule(push_n):
+    """A straight motion against a resisting force: trusted by the rule once the window is full
+    (below 40 N of push), or only at gated's 10 mm (above), on both paths alike."""
+    u = np.array([0.6, 0.0, -0.8])
+    params = DirectionEstimatorParams.quick(0.3, [1.0, 0.0, -1.0], 0.03)
+    compiled, reference = both(lambda c: DirectionEstimator(params, compiled=c))
+    f, v = -push_n * u, 0.02 * u
+    first = None
+    for k in range(700):
+        a, b = compiled.step(DT, v, None, f), reference.step(DT, v, None, f)
+        assert_close(a.direction, b.direction)
+        assert a.trusted == b.trusted
+        assert compiled.coherence == pytest.approx(reference.coherence, abs=TOLERANCE)
+        if a.trusted and first is None:
+            first = k
+    # the 300th step fills the window (6 mm); the 500th reaches 10 mm (up to round-off)
+    assert first == 299 if push_n < 40.0 else 499 <= first <= 500
 
 
 @settings(max_examples=100, deadline=None)
@@ -203,7 +228,7 @@ def test_the_conditioning_kernel_is_the_wrench_conditioner(
 
 @settings(max_examples=40, deadline=None)
 @given(
-    st.sampled_from(("gated", "fixed")),
+    st.sampled_from(("gated", "quick", "fixed")),
     st.sampled_from((True, False)),
     st.integers(0, 1000),
     st.lists(st.tuples(wrenches, vectors.map(lambda v: v / 1000.0)), min_size=1, max_size=60),
@@ -212,12 +237,15 @@ def test_the_operator_kernels_are_the_operator(source, project, seed, steps):
     """The fused tick (the paper's estimator: conditioning to twist in one kernel) and the tail
     behind another direction source."""
     d0 = np.array([-1.0, 0.2, -1.0])
-    estimator = (
+    estimator = {
         # gated but without the displacement gate: trusted within the few steps drawn
-        DirectionEstimatorParams(0.05, d0, min_displacement_m=0.0, max_turn_rate_rad_s=1.0)
-        if source == "gated"
-        else FixedDirectionParams(0.05, d0)
-    )
+        "gated": DirectionEstimatorParams(
+            0.05, d0, min_displacement_m=0.0, max_turn_rate_rad_s=1.0
+        ),
+        # the coherence rule with a window that fills within the steps drawn
+        "quick": DirectionEstimatorParams.quick(0.02, d0, 0.03),
+        "fixed": FixedDirectionParams(0.05, d0),
+    }[source]
     conditioning = WrenchConditioningParams(0.5, (0.0, 0.0, 0.05), (0.0, 0.0, 0.1))
     params = OperatorParams(
         0.03,
@@ -241,7 +269,7 @@ def test_the_operator_kernels_are_the_operator(source, project, seed, steps):
         b = reference.step_wrench(DT, wrench, v, p)
         for name in b._fields:
             assert_close(getattr(a, name), getattr(b, name))
-    assert compiled.fused == (source == "gated") and not reference.fused
+    assert compiled.fused == (source != "fixed") and not reference.fused
 
 
 @settings(max_examples=100, deadline=None)

@@ -97,6 +97,7 @@ def test_every_method_builds_resets_and_steps(name: str, v_d: float, window: flo
 def test_projection_flags_are_as_registered() -> None:
     assert {name: m.project for name, m in METHODS.items()} == {
         "gated": True,
+        "quick": True,
         "paper": True,
         "no_projection": False,
         "fixed": False,
@@ -159,6 +160,19 @@ def test_the_gated_estimator_holds_below_0_4_v_d() -> None:
         assert estimate.trusted == turns, speed
         expected = ALONG if turns else D0
         np.testing.assert_allclose(estimate.direction, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("v_d", [0.01, 0.05])
+def test_the_quick_estimator_is_gated_plus_the_coherence_rule_in_the_probe(v_d: float) -> None:
+    quick, gated = (method(name).direction(v_d, 0.5, D0) for name in ("quick", "gated"))
+    assert isinstance(quick, StallProbeParams)
+    assert fields(quick) | {"inner": None} == fields(gated) | {"inner": None}  # the same probe
+    rule = {"min_coherence", "coherent_min_speed_m_s", "coherent_max_push_n"}
+    differ = {k for k, v in fields(quick.inner).items() if fields(gated.inner)[k] != v}
+    assert {"min_coherence", "coherent_max_push_n"} <= differ <= rule  # the speed: v_d's
+    assert quick.inner.min_coherence == 0.8
+    assert quick.inner.coherent_min_speed_m_s == pytest.approx(0.2 * v_d)
+    assert quick.inner.coherent_max_push_n == quick.start_force_n == 40.0
 
 
 def test_paper_and_no_projection_share_the_plain_estimator() -> None:
