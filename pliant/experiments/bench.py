@@ -188,6 +188,9 @@ def _stats(records: list[dict[str, Any]], planned: int) -> dict[str, Any]:
         "p95_peak_f_perp_n": float(np.percentile(peak, 95.0)) if peak else None,
         "median_persistent_f_perp_n": median_or_none(metric_values(records, "persistent_f_perp_n")),
         "median_time_to_open_s": median_or_none(metric_values(records, "time_to_open_s")),
+        "median_direction_convergence_s": median_or_none(
+            metric_values(records, "direction_convergence_s")
+        ),
         "outcomes": outcomes,
         "identification": identification_stats(records),
     }

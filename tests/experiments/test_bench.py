@@ -40,6 +40,7 @@ STATS_KEYS = {
     "p95_peak_f_perp_n",
     "median_persistent_f_perp_n",
     "median_time_to_open_s",
+    "median_direction_convergence_s",
     "outcomes",
     "identification",
 }
