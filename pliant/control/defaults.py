@@ -137,9 +137,10 @@ def quick_estimator(
     nominal_dt_s: float = 1e-3,
 ) -> StallProbeParams:
     """The ``quick`` direction estimator in the stall probe, as :func:`estimator`: the gated
-    estimator plus the coherence rule (:meth:`DirectionEstimatorParams.quick`: a full window
-    whose smoothed motion has coherence >= 0.8 at >= 0.2·v_d, the hand doing positive work, is
-    trusted before the 10 mm of the displacement gate; docs/controller.md §2)."""
+    estimator plus the coherence rule (:meth:`DirectionEstimatorParams.quick`: a window of at
+    least 0.3 s whose smoothed motion has coherence >= 0.8 at >= 0.2·v_d, the hand doing
+    positive work and no 40 N push yet, is trusted before the 10 mm of the displacement gate;
+    docs/controller.md §2)."""
     return StallProbeParams(DirectionEstimatorParams.quick(window_s, d0, v_d_m_s, nominal_dt_s))
 
 

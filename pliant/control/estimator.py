@@ -38,7 +38,8 @@ kept), the window's **coherence**
 
 is 1 for a straight motion and at most 1/2 for any back-and-forth whose period fits in the
 window (a closed loop is at least twice as long as its diameter). An estimate is then also
-taken when the window is full (``T_MA`` since reset), ``c >= min_coherence``,
+taken when the window holds ``min(T_MA, coherent_min_time_s)`` of samples, ``c >=
+min_coherence``,
 ``|ṗ_filt| >= coherent_min_speed_m_s`` and the hand did positive work on the mechanism over
 the window, ``−∫ f · ṗ_m dτ > 0`` (``f`` the contact force on the hand): a hand that the
 mechanism pushes back (the elastic give of a grasp or a held latch letting go, a lid's weight)
@@ -115,6 +116,11 @@ QUICK_MAX_PUSH_N = 40.0
 for the run: the stall probe's start force (:class:`~pliant.control.probe.StallProbeParams`),
 so that the rule never takes over from the probe's sweep (docs/controller.md §2)."""
 
+QUICK_MIN_TIME_S = 0.3
+"""Time since reset before the ``quick`` estimator's coherence rule judges the window [s] (the
+window's own length when shorter): the paper's shortest T_MA, longer than the grasp's jerk when
+the controller starts (docs/controller.md §2)."""
+
 QUICK_COHERENCE_TIME_S = 0.02
 """Time constant τ_c of the low-pass the coherence smooths the hand's velocity with [s]
 (docs/controller.md §2)."""
@@ -178,6 +184,8 @@ class DirectionEstimatorParams:
             [m/s], > 0.
         coherent_max_push_n: the push ``−f · d`` along the held direction [N], > 0, from
             which the coherence rule is off until reset (``inf``: never).
+        coherent_min_time_s: time since reset before the coherence rule judges the window
+            [s], > 0; the window's length ``window_s`` when that is shorter.
         coherence_time_s: time constant τ_c of the low-pass ``ṡ`` that ``c`` is computed from
             [s], > 0.
         nominal_dt_s: expected control period [s], > 0; sizes the SMA buffer only.
@@ -195,6 +203,7 @@ class DirectionEstimatorParams:
     min_coherence: float = 0.0
     coherent_min_speed_m_s: float = 0.002
     coherent_max_push_n: float = math.inf
+    coherent_min_time_s: float = QUICK_MIN_TIME_S
     coherence_time_s: float = QUICK_COHERENCE_TIME_S
     nominal_dt_s: float = 1e-3
     cos_max_turn: float = field(init=False, repr=False)
@@ -217,7 +226,7 @@ class DirectionEstimatorParams:
         set_(self, "max_turn_rad", checks.positive("max_turn_rad", self.max_turn_rad, math.pi))
         set_(self, "cos_max_turn", math.cos(self.max_turn_rad))
         set_(self, "min_coherence", checks.non_negative("min_coherence", self.min_coherence, 1.0))
-        for name in ("coherent_min_speed_m_s", "coherence_time_s"):
+        for name in ("coherent_min_speed_m_s", "coherent_min_time_s", "coherence_time_s"):
             set_(self, name, checks.positive(name, getattr(self, name)))
         push = self.coherent_max_push_n
         if not (isinstance(push, (int, float)) and push == math.inf):  # inf: never off
@@ -247,8 +256,9 @@ class DirectionEstimatorParams:
     ) -> DirectionEstimatorParams:
         """The ``quick`` estimator for an attractor speed ``v_d_m_s`` [m/s], > 0: the gates of
         :meth:`gated` and the coherence rule, coherence :data:`QUICK_MIN_COHERENCE` at
-        :data:`QUICK_MIN_SPEED_FRACTION` · v_d, τ_c :data:`QUICK_COHERENCE_TIME_S`, off from a
-        push of :data:`QUICK_MAX_PUSH_N` (docs/controller.md §2)."""
+        :data:`QUICK_MIN_SPEED_FRACTION` · v_d after :data:`QUICK_MIN_TIME_S`, τ_c
+        :data:`QUICK_COHERENCE_TIME_S`, off from a push of :data:`QUICK_MAX_PUSH_N`
+        (docs/controller.md §2)."""
         v_d = checks.positive("v_d_m_s", v_d_m_s)
         return cls(
             window_s,
@@ -259,6 +269,7 @@ class DirectionEstimatorParams:
             min_coherence=QUICK_MIN_COHERENCE,
             coherent_min_speed_m_s=QUICK_MIN_SPEED_FRACTION * v_d,
             coherent_max_push_n=QUICK_MAX_PUSH_N,
+            coherent_min_time_s=QUICK_MIN_TIME_S,
             coherence_time_s=QUICK_COHERENCE_TIME_S,
             nominal_dt_s=nominal_dt_s,
         )
@@ -358,6 +369,7 @@ class DirectionEstimator:
             compiled,
         )
         self._coherent_speed_sq = params.coherent_min_speed_m_s**2
+        self._judged_after_s = min(params.window_s, params.coherent_min_time_s)
         self._inv_tau = 1.0 / params.coherence_time_s
         self._kernels = self._sma._kernels
         self._deadzone_sq = params.deadzone_m_s**2
@@ -383,6 +395,7 @@ class DirectionEstimator:
                 self._coherent_speed_sq,
                 self._inv_tau,
                 params.coherent_max_push_n,
+                self._judged_after_s,
             )
         )
         self.reset()
@@ -527,7 +540,7 @@ class DirectionEstimator:
         self._coherence = min(1.0, net / path) if path > 0.0 else 0.0
         coherent = (
             not self._pushed
-            and self._elapsed >= self.params.window_s
+            and self._elapsed >= self._judged_after_s
             and path > 0.0
             and net >= self.params.min_coherence * path
             and vx * vx + vy * vy + vz * vz >= self._coherent_speed_sq

@@ -19,10 +19,11 @@ State layouts (the blocks own the arrays; a kernel updates them in place):
 - SMA (:func:`sma_step`): ``ring`` (size + 1, buffer): row 0 the sample periods, rows 1.. the
   samples times their periods; ``sums`` (size + 1,): Σ dt, then Σ v dt; ``ints`` (3,) int64:
   the ring index of the oldest sample, the number of samples, the ring's capacity (≤ buffer).
-- Estimator (:func:`estimator_step`): ``constants`` (12,): window [s], deadzone² [m²/s²], min
+- Estimator (:func:`estimator_step`): ``constants`` (13,): window [s], deadzone² [m²/s²], min
   speed² [m²/s²], min displacement² [m²], reject reversal (1/0), reject retreat (1/0), max turn
   rate [rad/s] (inf: none), min dot, min coherence (0: no coherence rule), the rule's min
-  speed² [m²/s²], 1 / τ_c [1/s], the rule's max push [N]; ``state`` (30,): net displacement
+  speed² [m²/s²], 1 / τ_c [1/s], the rule's max push [N], the time from which it judges [s];
+  ``state`` (30,): net displacement
   (3) [m], held direction (3), trusted (1/0), displacement gate open (1/0), the SMA's sample
   (8: the deadzoned velocity, then with the coherence rule ṡ, |ṡ| and f · ṗ_m), the low-pass
   ṡ (3) [m/s], the SMA's mean (8), the time since reset [s], the coherence, the rule off by
@@ -222,7 +223,7 @@ def estimator_step(
         state[28] = min(1.0, net / path) if path > 0.0 else 0.0
         coherent = (
             state[29] == 0.0
-            and state[27] >= constants[0]
+            and state[27] >= constants[12]
             and path > 0.0
             and net >= constants[8] * path
             and mvx * mvx + mvy * mvy + mvz * mvz >= constants[9]

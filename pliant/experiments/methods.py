@@ -75,7 +75,7 @@ METHODS: dict[str, Method] = {
         ),
         Method(
             "quick",
-            "ours: gated, and a full window of coherent motion doing work is trusted at once",
+            "ours: gated, and a window of coherent motion doing work is trusted at once",
             True,
             _quick,
         ),

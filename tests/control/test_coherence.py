@@ -136,13 +136,13 @@ def test_a_straight_motion_doing_work_is_trusted_within_a_window(
     window_s, v_d, d0, u, fraction, resistance_n, normal_n, seed
 ):
     """A mechanism moving along ``u`` (within 80° of d0) at 0.21–3 v_d, resisting the hand
-    with a force along −u and pressing it with any force across: trusted once the window is
-    full, along ``u`` within the counts' error (at 0.21 v_d that is 0.6–10 mm of travel, where
-    ``gated`` waits for 10 mm)."""
+    with a force along −u and pressing it with any force across: trusted 0.3 s after the start
+    (or one window, when shorter), along ``u`` within the counts' error (at 0.21 v_d that is
+    0.6–3 mm of travel, where ``gated`` waits for 10 mm)."""
     if float(u @ d0) < math.cos(math.radians(80.0)):
         u = across(d0, seed) * math.sin(math.radians(80.0)) + d0 * math.cos(math.radians(80.0))
     speed = fraction * v_d
-    n = round(window_s / DT) + 2
+    n = round(min(window_s, 0.3) / DT) + 1
     positions = speed * np.arange(n + 1)[:, None] * DT * u
     f = -resistance_n * u + normal_n * across(u, seed)
     est = quick(window_s, d0, v_d)
@@ -153,16 +153,33 @@ def test_a_straight_motion_doing_work_is_trusted_within_a_window(
     assert error < 3.0
 
 
-def test_a_full_window_is_needed() -> None:
-    """The motion of the first window is not judged: an elastic jerk of the grasp at the start
-    (2 mm in 50 ms, then back) is as coherent as a motion while it lasts."""
+@pytest.mark.parametrize("window_s", [0.2, 0.5])
+def test_the_rule_judges_after_0_3_s_or_the_window(window_s: float) -> None:
+    """While the window fills, its samples are all there is: the rule waits for 0.3 s of them
+    (the paper's shortest window), or for the whole window when that is shorter."""
     d0 = np.array([1.0, 0.0, 0.0])
-    est = quick(0.5, d0, 0.03)
+    est = quick(window_s, d0, 0.03)
     v, f = np.array([0.02, 0.0, 0.0]), np.array([-5.0, 0.0, 0.0])
-    outs = [est.step(DT, v, None, f) for _ in range(499)]
+    judged = round(min(window_s, 0.3) / DT)
+    outs = [est.step(DT, v, None, f) for _ in range(judged - 1)]
     assert est.coherence > 0.99
-    assert not any(out.trusted for out in outs)  # 9.98 mm: gated's gate shut, window not full
+    assert not any(out.trusted for out in outs)  # under 6 mm: gated's gate is shut too
     assert est.step(DT, v, None, f).trusted
+
+
+def test_the_grasps_jerk_at_the_start_is_not_trusted() -> None:
+    """When the controller starts the grasp takes up its load: the hand jerks 2.5 mm out in
+    50 ms, against a force rising to 23 N (work done on the grasp), and back in 150 ms
+    (`smoke` lid-0004); coherent while it goes out, it is never a direction."""
+    d0 = np.array([0.6, 0.0, 0.8])
+    out_dir = np.array([0.75, 0.6, -0.28]) / np.linalg.norm([0.75, 0.6, -0.28])
+    t = np.arange(1001) * DT
+    reach = np.where(t < 0.05, t / 0.05, np.clip(1.0 - (t - 0.05) / 0.15, 0.2, 1.0))
+    positions = 0.0025 * reach[:, None] * out_dir
+    est = quick(0.5, d0, 0.018)
+    for k, v in enumerate(measured(positions)):
+        f = -9000.0 * (positions[k + 1] - positions[0])  # the grasp's spring, on the hand
+        assert not est.step(DT, v, None, f).trusted
 
 
 @pytest.mark.parametrize("force", [None, np.array([5.0, 0.0, 0.0]), np.zeros(3)])

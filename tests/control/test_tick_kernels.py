@@ -143,7 +143,7 @@ def test_the_estimator_kernel_is_the_direction_estimator(preset, window_s, d0, d
 
 @pytest.mark.parametrize("push_n", [5.0, 45.0])
 def test_the_estimator_kernel_follows_the_coherence_rule(push_n):
-    """A straight motion against a resisting force: trusted by the rule once the window is full
+    """A straight motion against a resisting force: trusted by the rule once 0.3 s have passed
     (below 40 N of push), or only at gated's 10 mm (above), on both paths alike."""
     u = np.array([0.6, 0.0, -0.8])
     params = DirectionEstimatorParams.quick(0.3, [1.0, 0.0, -1.0], 0.03)

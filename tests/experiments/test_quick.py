@@ -1,6 +1,6 @@
 """Closed loop in simulation: the ``quick`` estimator against ``gated`` (issue 13, item 1).
 
-``quick`` trusts a full SMA window of coherent motion that does work on the mechanism, where
+``quick`` trusts an SMA window of coherent motion that does work on the mechanism, where
 ``gated`` waits for 10 mm of hand travel: less force across the path on a mechanism that moves
 freely, and a latch that holds is still not mistaken for motion.
 """
@@ -24,7 +24,7 @@ def test_on_an_unlatched_drawer_quick_pushes_less_across_the_path_than_gated():
     }
     assert all(run.outcome == "opened" for run in runs.values())
     quick, gated = (runs[name].metrics for name in ("quick", "gated"))
-    assert quick["peak_f_perp_n"] < gated["peak_f_perp_n"] - 0.3  # 4.6 N against 5.3 N
+    assert quick["peak_f_perp_n"] < gated["peak_f_perp_n"] - 1.0  # 3.7 N against 5.3 N
     assert quick["direction_convergence_s"] < gated["direction_convergence_s"]
     assert quick["persistent_f_perp_n"] < 0.5
 
