@@ -7,6 +7,7 @@
     pliant reproduce --trials 20 --out results/reproduce          # 3 × 20 trials, summary, figures
     pliant figures --out results/reproduce                        # the figures again
     pliant bench --suite smoke --workers 2                        # every method, random devices
+    pliant gains --out results/gains                              # the gain study, its plot
     pliant faults                                                 # fault injection, its table
     pliant view cupboard_door                                     # MuJoCo's viewer on the world
     pliant list                                                   # presets, methods, suites...
@@ -42,6 +43,7 @@ app.command()(trial.run)
 app.command()(experiments.reproduce)
 app.command()(experiments.bench)
 app.command()(experiments.figures)
+app.command()(experiments.gains)
 app.command()(faults.faults)
 app.command()(info.view)
 app.command("list")(info.list_names)

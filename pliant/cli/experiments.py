@@ -1,5 +1,5 @@
-"""``pliant reproduce``, ``bench`` and ``figures``: many trials into a resumable folder, their
-summary and plots."""
+"""``pliant reproduce``, ``bench``, ``figures`` and ``gains``: many trials into a resumable
+folder, their summary and plots."""
 
 from __future__ import annotations
 
@@ -208,3 +208,36 @@ def figures(
     """Make the figures (Fig. 5, 6, 7 and their numbers) into OUT, as at the end of reproduce."""
     writable("--out", out)
     _make_figures(out, workers)
+
+
+def gains(
+    out: Annotated[Path, typer.Option(help="Study directory.", file_okay=False)] = Path(
+        "results/gains"
+    ),
+    workers: Workers = CPUS,
+    json_output: JsonOutput = False,
+) -> None:
+    """The gain study of docs/controller.md §3–4: the dampings of eq. (1) and (4) against the
+    grasp's stiffness, in closed loop.
+
+    Writes a record per case under `OUT/translation/` and `OUT/rotation/`, `OUT/gains.json`,
+    `OUT/gains.md` and `OUT/gains.png`. Resumable: rerun the same command after an
+    interruption.
+    """
+    from pliant.experiments import gains as study  # matplotlib only when needed
+
+    started = time.perf_counter()
+    try:
+        writable("--out", out)
+        summary = study.run_gains(out, workers)
+    except ParameterError as error:
+        fail(str(error), 2)
+    except KeyboardInterrupt:
+        fail(f"interrupted; finished cases are kept in {out}: rerun to resume", INTERRUPTED)
+    except RunnerError as error:
+        fail(f"{error}; finished cases are kept in {out}: rerun to resume", 1)
+    _summary(summary, out / study.SUMMARY_MD, json_output)
+    progress(f"{out}: {time.perf_counter() - started:.0f} s wall")
+    errors = sum(row["outcome"] == journal.ERROR for row in summary["cases"])
+    if errors:
+        fail(f"{plural(errors, 'case')} raised errors (tracebacks in their records)", 1)

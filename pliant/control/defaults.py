@@ -41,12 +41,14 @@ T_MA_S = 0.5
 less than 1.0 s (the paper's Fig. 5; ``pliant run``'s default)."""
 
 MASS_KG = 5.0
-"""Virtual mass M of eq. (1) [kg]: with :data:`DAMPING_N_S_M` a 30 ms time constant, slow against
-the 1 kHz loop and the ~100 Hz grasp and arm dynamics (``docs/controller.md`` §3)."""
+"""Virtual mass M of eq. (1) [kg]: with :data:`DAMPING_N_S_M` a 33 ms time constant, slow against
+the 1 kHz loop (``docs/controller.md`` §3)."""
 
 DAMPING_N_S_M = 150.0
-"""Virtual damping D of eq. (1) [N·s/m]: how fast the hand yields across d, 1 N → 7 mm/s
-(``docs/controller.md`` §3)."""
+"""Virtual damping D of eq. (1) [N·s/m]: how fast the hand yields across d, 1 N → 7 mm/s. Chosen
+by the gain study (``pliant gains``, ``docs/controller.md`` §3): about four times the lowest D
+that did not ring with the simulated grasp, above the 114 N·s/m that keeps a 1 N force error
+under 5° of direction at 1 cm/s; the force across the path is linear in D."""
 
 STIFFNESS_N_M = 300.0
 """Virtual stiffness K of eq. (1) [N/m], along d only with eq. (3): a 20 N latch is reached after
@@ -57,7 +59,9 @@ INERTIA_KG_M2 = 0.05
 
 ROTATIONAL_DAMPING_NM_S_RAD = 2.0
 """Virtual rotational damping D_rot of eq. (4) [N·m·s/rad]: 0.25 N·m turns the hand at the
-0.125 rad/s of a door opened at 5 cm/s on a 0.4 m radius (``docs/controller.md`` §4)."""
+0.125 rad/s of a door opened at 5 cm/s on a 0.4 m radius, half the moment at which the bar turns
+in the fingers; four to eight times the onset of ringing with the simulated grasp (the gain
+study, ``docs/controller.md`` §4)."""
 
 FORCE_DEADBAND_N = 0.5
 """Deadband on the conditioned force norm [N]: with no stiffness across d the projected

@@ -16,12 +16,14 @@ import dataclasses
 import numpy as np
 
 from pliant.control import defaults
+from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.controller import ControllerParams
 from pliant.control.identification import ArticulationIdentifierParams
 from pliant.control.ik_params import WholeBodyIKParams
 from pliant.control.joint_pd import JointPDParams
 from pliant.control.limits import CollisionAvoidanceParams
 from pliant.control.operator import DirectionSourceParams
+from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.sim.grasp import GraspParams
 from pliant.sim.robot import Q_READY, RobotIndices, tool_conditioning
@@ -72,6 +74,8 @@ def controller_params(
     supervisor: SupervisorParams | None = None,
     fixed_base: bool = False,
     q_comfort_arm: np.ndarray | None = None,
+    translation: TranslationalAdmittanceParams | None = None,
+    rotation: RotationalFollowerParams | None = None,
 ) -> ControllerParams:
     """The controller of every trial, bound to the simulated robot in ``model``.
 
@@ -83,12 +87,25 @@ def controller_params(
         supervisor: limits and goal; :data:`SUPERVISOR` when None.
         fixed_base: control the arm alone (7 joints, the base stays put), as in Fig. 5.
         q_comfort_arm: the arm's comfort posture (8,) [rad, m]; :data:`Q_READY` when None.
+        translation: the gains of eq. (1) instead of the documented ones (``project`` above
+            switches its eq. 3); None: :func:`pliant.control.defaults.translation`.
+        rotation: the force-follow of eq. (4) instead of the documented one.
     """
     robot = RobotIndices.from_model(model)
     comfort = Q_READY if q_comfort_arm is None else q_comfort_arm
     operator = defaults.operator(
         direction, v_d_m_s, project, defaults.wrench_conditioning(*tool_conditioning(model))
     )
+    if translation is not None or rotation is not None:
+        operator = dataclasses.replace(
+            operator,
+            translation=(
+                operator.translation
+                if translation is None
+                else dataclasses.replace(translation, project=project)
+            ),
+            rotation=operator.rotation if rotation is None else rotation,
+        )
     weights = np.r_[LIFT_WEIGHT, [1.0] * (len(MANIPULATOR_P_GAIN) - 1)]  # (8,)
     if fixed_base:
         ik = WholeBodyIKParams(

@@ -2,7 +2,8 @@
 
 Every tick the cheap signals (the mechanism's opening, the true grasp force's peak), every
 :data:`SAMPLE_EVERY` ticks the rest (:class:`Sample`): forces along and across the true path
-tangent, the direction estimate's error, the base pose. The controller never sees any of it.
+tangent, the grasp moment, the direction estimate's error, the base pose. The controller
+never sees any of it.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class Sample(NamedTuple):
     f_par_n: float  # grasp force along the true path tangent [N]
     f_perp_n: float  # ... and its norm across it [N]
     f_norm_n: float  # the grasp force's norm [N]
+    m_norm_nm: float  # the grasp moment's norm about the grasp point [N·m]
     direction_error_deg: float  # angle between the estimate d and the tangent (NaN: no d) [deg]
     direction: tuple[float, float, float]  # the controller's d (NaN: invalid input)
     tangent: tuple[float, float, float]  # the true unit tangent of the handle path
@@ -71,6 +73,7 @@ class Recorder:
         self.min_margin_rad = min(self.min_margin_rad, margin)
         tangent = truth.mechanism.t_world_handle
         f_true = truth.wrench_world[:3]
+        m_true = truth.wrench_world[3:]
         f_par = float(f_true @ tangent)
         across = f_true - f_par * tangent
         # |x| as sqrt(x·x): what np.linalg.norm computes for a vector, without its overhead
@@ -89,6 +92,7 @@ class Recorder:
                 f_par_n=f_par,
                 f_perp_n=f_perp,
                 f_norm_n=math.sqrt(f_true.dot(f_true)),
+                m_norm_nm=math.sqrt(m_true.dot(m_true)),
                 direction_error_deg=err,
                 direction=d,
                 tangent=tuple(tangent.tolist()),

@@ -23,8 +23,10 @@ import numpy as np
 
 from pliant import files
 from pliant.control import checks, defaults
+from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.checks import ArrayLike
 from pliant.control.controller import WholeBodyController
+from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
 from pliant.experiments.closing import close_trial
@@ -33,6 +35,7 @@ from pliant.experiments.methods import method
 from pliant.experiments.params import controller_params, identifier_params
 from pliant.experiments.recording import Recorder, trial_metrics
 from pliant.sim.approaches import APPROACHES
+from pliant.sim.grasp import GraspParams
 from pliant.sim.kinematics import MujocoKinematics
 from pliant.sim.mechanisms import Mechanism, Prismatic, describe_mechanism
 from pliant.sim.mechanisms import goal as mechanism_goal
@@ -113,6 +116,12 @@ class TrialSpec:
         then_close: once opened, close the mechanism again with the same method reversed
             (:mod:`pliant.experiments.closing`; the closing gets ``time_limit_s`` of its own);
             the result's ``closing`` records it.
+        translation: the gains of eq. (1) (eq. 3 stays ``project``'s);
+            None: :func:`pliant.control.defaults.translation`. For gain studies
+            (:mod:`pliant.experiments.gains`).
+        rotation: the force-follow of eq. (4); None: :func:`pliant.control.defaults.rotation`.
+        grasp: the simulated grasp's spring (:class:`pliant.sim.grasp.GraspParams`); None: its
+            defaults.
     """
 
     mechanism: Mechanism
@@ -131,6 +140,9 @@ class TrialSpec:
     encoder_gear_ratio: float = ENCODER_GEAR_RATIO
     approach: str = "auto"
     then_close: bool = False
+    translation: TranslationalAdmittanceParams | None = None
+    rotation: RotationalFollowerParams | None = None
+    grasp: GraspParams | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -157,6 +169,14 @@ class TrialSpec:
             set_(self, "project", chosen.project)
         for name in ("project", "fixed_base", "then_close"):
             checks.flag(name, getattr(self, name))
+        for name, kind in (
+            ("translation", TranslationalAdmittanceParams),
+            ("rotation", RotationalFollowerParams),
+            ("grasp", GraspParams),
+        ):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, kind):
+                raise ParameterError(f"{name} must be {kind.__name__} or None, got {value!r}")
         prismatic = isinstance(self.mechanism, Prismatic)
         end = self.mechanism.travel_m if prismatic else self.mechanism.opening_range_rad
         goal = mechanism_goal(self.mechanism) if self.goal is None else self.goal
@@ -172,7 +192,16 @@ class TrialSpec:
     def describe(self) -> dict[str, Any]:
         """The spec as JSON-ready values, the mechanism with every field (what identifies the
         trial in a journal: :func:`pliant.sim.mechanisms.describe_mechanism`); ``then_close``
-        only when true."""
+        only when true, the gains and the grasp only when set."""
+        gains = {
+            name: value
+            for name, value in (
+                ("translation", _translation_gains(self.translation)),
+                ("rotation", _rotation_gains(self.rotation)),
+                ("grasp", None if self.grasp is None else asdict(self.grasp)),
+            )
+            if value is not None
+        }
         return {
             "mechanism": describe_mechanism(self.mechanism),
             "placement": asdict(self.placement),
@@ -192,7 +221,29 @@ class TrialSpec:
             # only when set: a trial without closing keeps the identity it had in journals
             # written before closing existed
             **({"then_close": True} if self.then_close else {}),
+            **gains,
         }
+
+
+def _translation_gains(params: TranslationalAdmittanceParams | None) -> dict[str, Any] | None:
+    """The set fields of eq. (1)'s gains as JSON-ready values (None for None)."""
+    if params is None:
+        return None
+    return {
+        "mass_kg": params.mass_kg.tolist(),
+        "damping_n_s_m": params.damping_n_s_m.tolist(),
+        "stiffness_n_m": params.stiffness_n_m.tolist(),
+    }
+
+
+def _rotation_gains(params: RotationalFollowerParams | None) -> dict[str, Any] | None:
+    """The set fields of eq. (4)'s gains as JSON-ready values (None for None)."""
+    if params is None:
+        return None
+    return {
+        "inertia_kg_m2": params.inertia_kg_m2.tolist(),
+        "damping_nm_s_rad": params.damping_nm_s_rad.tolist(),
+    }
 
 
 @dataclass
@@ -256,6 +307,7 @@ def build_world(spec: TrialSpec, obstacles: Sequence[Obstacle] = ()) -> World:
         encoder_gear_ratio=spec.encoder_gear_ratio,
         approach=spec.approach,
         obstacles=obstacles,
+        grasp=spec.grasp,
     )
 
 
@@ -292,6 +344,8 @@ def trial_controller(spec: TrialSpec, world: World) -> TrialController:
         project=bool(spec.project),
         fixed_base=spec.fixed_base,
         q_comfort_arm=world.q_start[N_BASE:],
+        translation=spec.translation,
+        rotation=spec.rotation,
     )
     first = N_BASE if spec.fixed_base else 0
     # The controller knows the robot, not the world: kinematics of the robot model alone. The

@@ -9,10 +9,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from pliant.control.admittance import TranslationalAdmittanceParams
 from pliant.control.controller import ControllerParams, WholeBodyController
 from pliant.control.estimator import DirectionEstimatorParams
 from pliant.control.identification import ArticulationIdentifierParams
 from pliant.control.limits import CollisionAvoidanceParams
+from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import SupervisorParams
 from pliant.errors import ParameterError
 from pliant.experiments.params import (
@@ -183,6 +185,24 @@ def test_the_method_settings_reach_the_operator(world: World) -> None:
     assert default.supervisor.max_repeated_readings == 10
     assert default.supervisor.force_range_n == SupervisorParams().force_range_n == 400.0
     assert default.operator.conditioning.cutoff_hz == 100.0
+
+
+def test_gains_of_one_s_own_reach_the_operator_and_projection_stays_the_method_s(
+    world: World,
+) -> None:
+    translation = TranslationalAdmittanceParams(mass_kg=4.0, damping_n_s_m=40.0, project=True)
+    rotation = RotationalFollowerParams(inertia_kg_m2=0.1, damping_nm_s_rad=0.5)
+    params = controller_params(
+        world.model, V_D, DIRECTION, project=False, translation=translation, rotation=rotation
+    )
+    operator = params.operator
+    np.testing.assert_array_equal(operator.translation.damping_n_s_m, 40.0 * np.eye(3))
+    np.testing.assert_array_equal(operator.translation.mass_kg, 4.0 * np.eye(3))
+    assert operator.translation.project is False  # eq. (3) is the method's, not the gains'
+    assert operator.rotation is rotation
+    default = controller_params(world.model, V_D, DIRECTION).operator
+    np.testing.assert_array_equal(default.translation.damping_n_s_m, 150.0 * np.eye(3))
+    np.testing.assert_array_equal(default.rotation.damping_nm_s_rad, 2.0 * np.eye(3))
 
 
 @pytest.mark.parametrize("fixed_base", [False, True], ids=["whole_body", "fixed_base"])

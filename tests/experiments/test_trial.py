@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pliant.control.admittance import TranslationalAdmittanceParams
+from pliant.control.rotation import RotationalFollowerParams
 from pliant.control.supervisor import Status
 from pliant.errors import ParameterError
 from pliant.experiments.methods import METHODS
@@ -30,6 +32,7 @@ from pliant.experiments.trial import (
     run_trial,
 )
 from pliant.sim.approaches import APPROACHES
+from pliant.sim.grasp import GraspParams
 from pliant.sim.mechanisms import Latch, cupboard_door, drawer, microwave_door
 from pliant.sim.mechanisms import goal as default_goal
 from pliant.sim.mechanisms.spec import DOOR_GOAL_RAD, DRAWER_GOAL_FRACTION
@@ -286,6 +289,29 @@ def test_describe_is_json_ready() -> None:
     assert TrialSpec(**{**vars(spec), "then_close": True}).describe()["then_close"] is True
     assert described == TrialSpec(**vars(spec)).describe()  # the same trial
     assert described != TrialSpec(**{**vars(spec), "seed": 6}).describe()
+
+
+def test_gains_and_grasp_are_checked_and_identify_the_trial_only_when_set() -> None:
+    spec = TrialSpec(drawer())
+    assert not {"translation", "rotation", "grasp"} & set(spec.describe())  # journals kept
+    gains = TrialSpec(
+        drawer(),
+        translation=TranslationalAdmittanceParams(damping_n_s_m=40.0),
+        rotation=RotationalFollowerParams(damping_nm_s_rad=0.5),
+        grasp=GraspParams(stiffness_n_m=2.0e3),
+    ).describe()
+    assert json.loads(json.dumps(gains, allow_nan=False)) == gains
+    assert gains["translation"]["damping_n_s_m"] == (40.0 * np.eye(3)).tolist()
+    assert gains["rotation"]["damping_nm_s_rad"] == (0.5 * np.eye(3)).tolist()
+    assert gains["grasp"]["stiffness_n_m"] == 2.0e3
+    for name in ("translation", "rotation", "grasp"):
+        with pytest.raises(ParameterError, match=name):
+            TrialSpec(drawer(), **{name: 40.0})
+
+
+def test_the_grasp_of_the_spec_is_the_world_s() -> None:
+    grasp = GraspParams(stiffness_n_m=2.0e3)
+    assert build_world(TrialSpec(drawer(), grasp=grasp)).grasp is grasp
 
 
 def test_describe_tells_two_mechanisms_of_the_same_type_apart() -> None:
