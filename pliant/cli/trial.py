@@ -25,6 +25,8 @@ from pliant.cli.common import (
     writable,
 )
 from pliant.control import defaults
+from pliant.control.admittance import TranslationalAdmittanceParams
+from pliant.control.rotation import RotationalFollowerParams
 from pliant.errors import ParameterError
 from pliant.experiments import journal
 from pliant.experiments.methods import METHODS
@@ -38,6 +40,7 @@ from pliant.experiments.trial import (
     run_trial,
 )
 from pliant.sim.approaches import APPROACHES
+from pliant.sim.grasp import GraspParams
 from pliant.sim.mechanisms import Mechanism, Prismatic
 from pliant.sim.render import RenderingUnavailableError, VideoRecorder, trial_camera
 from pliant.sim.stance import PLACEMENT_OFFSET_M, PLACEMENT_YAW_RAD, Placement
@@ -93,6 +96,56 @@ def _goal_option(
     if not 0.0 < value <= end:
         fail(f"--goal must be in (0, {shown:.4g}] {unit} for this mechanism, got {goal:g}", 2)
     return value
+
+
+Gains = tuple[
+    TranslationalAdmittanceParams | None, RotationalFollowerParams | None, GraspParams | None
+]
+"""The spec's ``translation``, ``rotation`` and ``grasp`` from the gain options."""
+
+
+def _positive_option(flag: str, value: float | None) -> float | None:
+    """A gain option checked positive and finite: one line and exit 2 otherwise."""
+    if value is not None and not (math.isfinite(value) and value > 0.0):
+        fail(f"{flag} must be a positive number, got {value:g}", 2)
+    return value
+
+
+def _gain_options(
+    damping: float | None,
+    rot_damping: float | None,
+    grasp_stiffness: float | None,
+    grasp_rot_stiffness: float | None,
+) -> Gains:
+    """``--damping``, ``--rot-damping``, ``--grasp-stiffness`` and ``--grasp-rot-stiffness``
+    as the spec's ``translation``, ``rotation`` and ``grasp`` (None where nothing is given):
+    the documented gains and the simulated grasp but for the values given."""
+    damping = _positive_option("--damping", damping)
+    rot_damping = _positive_option("--rot-damping", rot_damping)
+    grasp_stiffness = _positive_option("--grasp-stiffness", grasp_stiffness)
+    grasp_rot_stiffness = _positive_option("--grasp-rot-stiffness", grasp_rot_stiffness)
+    translation = None
+    if damping is not None:
+        translation = TranslationalAdmittanceParams(
+            mass_kg=defaults.MASS_KG, damping_n_s_m=damping, stiffness_n_m=defaults.STIFFNESS_N_M
+        )
+    rotation = None
+    if rot_damping is not None:
+        rotation = RotationalFollowerParams(
+            inertia_kg_m2=defaults.INERTIA_KG_M2, damping_nm_s_rad=rot_damping
+        )
+    grasp = None
+    if grasp_stiffness is not None or grasp_rot_stiffness is not None:
+        simulated = GraspParams()
+        grasp = GraspParams(
+            stiffness_n_m=simulated.stiffness_n_m if grasp_stiffness is None else grasp_stiffness,
+            rot_stiffness_nm_rad=(
+                simulated.rot_stiffness_nm_rad
+                if grasp_rot_stiffness is None
+                else grasp_rot_stiffness
+            ),
+        )
+    return translation, rotation, grasp
 
 
 Tick = Callable[[int, World], None]
@@ -347,6 +400,38 @@ def run(
         str,
         typer.Option(help=f"How the hand comes to the handle: {', '.join(APPROACHES)} or auto."),
     ] = "auto",
+    damping: Annotated[
+        float | None,
+        typer.Option(
+            help="Damping D of eq. (1) [N·s/m]; M and K stay the documented ones "
+            "(docs/controller.md §3, `pliant gains`).",
+            show_default=f"{defaults.DAMPING_N_S_M:g}",
+        ),
+    ] = None,
+    rot_damping: Annotated[
+        float | None,
+        typer.Option(
+            "--rot-damping",
+            help="Damping D_rot of eq. (4) [N·m·s/rad] (docs/controller.md §4).",
+            show_default=f"{defaults.ROTATIONAL_DAMPING_NM_S_RAD:g}",
+        ),
+    ] = None,
+    grasp_stiffness: Annotated[
+        float | None,
+        typer.Option(
+            "--grasp-stiffness",
+            help="The simulated grasp's translational stiffness [N/m].",
+            show_default=f"{GraspParams().stiffness_n_m:g}",
+        ),
+    ] = None,
+    grasp_rot_stiffness: Annotated[
+        float | None,
+        typer.Option(
+            "--grasp-rot-stiffness",
+            help="The simulated grasp's rotational stiffness [N·m/rad].",
+            show_default=f"{GraspParams().rot_stiffness_nm_rad:g}",
+        ),
+    ] = None,
     json_output: Annotated[
         bool, typer.Option("--json", help="Print result.json on stdout instead of the report.")
     ] = False,
@@ -361,6 +446,9 @@ def run(
     written, the video deleted). A second run into the same OUT while one runs is refused.
     """
     mechanism = load_target(target)
+    translation, rotation, grasp = _gain_options(
+        damping, rot_damping, grasp_stiffness, grasp_rot_stiffness
+    )
     try:
         spec = TrialSpec(
             mechanism,
@@ -379,6 +467,9 @@ def run(
             encoder_gear_ratio=encoder_gear,
             approach=approach,
             then_close=then_close,
+            translation=translation,
+            rotation=rotation,
+            grasp=grasp,
         )
     except ValueError as error:  # ParameterError included
         fail(str(error), 2)

@@ -15,8 +15,10 @@ from rich.console import Console
 from pliant import cli
 from pliant.cli import common as cli_common
 from pliant.cli import trial as cli_trial
+from pliant.control import defaults
 from pliant.experiments import journal
 from pliant.experiments.trial import TrialResult, TrialSpec
+from pliant.sim.grasp import GraspParams
 from pliant.sim.mechanisms import load_mechanism, microwave_door
 from pliant.sim.stance import CONSTRAINTS, PlacementError
 from pliant.sim.world import World
@@ -155,6 +157,10 @@ def test_an_explicit_d0_and_a_hinge_goal_in_degrees_reach_the_spec(tmp_path: Pat
         (["--t-ma", "9"], "'--t-ma'"),
         (["--seed", "-1"], "'--seed'"),
         (["--encoder-gear", "0.5"], "'--encoder-gear'"),
+        (["--damping", "0"], "--damping must be a positive number, got 0"),
+        (["--rot-damping", "-1"], "--rot-damping must be a positive number, got -1"),
+        (["--grasp-stiffness", "nan"], "--grasp-stiffness must be a positive number, got nan"),
+        (["--grasp-rot-stiffness", "0"], "--grasp-rot-stiffness must be a positive number"),
     ],
 )
 def test_a_bad_run_option_exits_2_with_one_line_naming_the_flag(
@@ -208,8 +214,27 @@ def test_run_help_lists_the_new_options() -> None:
         "--approach",
         "--goal-fraction",
         "--then-close",
+        "--damping",
+        "--rot-damping",
+        "--grasp-stiffness",
+        "--grasp-rot-stiffness",
     ):
         assert flag in result.output, flag
+
+
+def test_the_gain_options_reach_the_spec_and_the_rest_stays_documented(tmp_path: Path) -> None:
+    args = ["drawer", "--time-limit", "0.3", "--damping", "40", "--grasp-rot-stiffness", "100"]
+    spec = run_spec(tmp_path, args)["spec"]
+    assert spec["translation"] == {
+        "mass_kg": (defaults.MASS_KG * np.eye(3)).tolist(),
+        "damping_n_s_m": (40.0 * np.eye(3)).tolist(),
+        "stiffness_n_m": (defaults.STIFFNESS_N_M * np.eye(3)).tolist(),
+    }
+    assert "rotation" not in spec  # not given: the documented eq. (4)
+    assert spec["grasp"]["rot_stiffness_nm_rad"] == 100.0
+    assert spec["grasp"]["stiffness_n_m"] == GraspParams().stiffness_n_m
+    plain = run_spec(tmp_path / "plain", ["drawer", "--time-limit", "0.3"])["spec"]
+    assert not {"translation", "rotation", "grasp"} & set(plain)
 
 
 def test_a_trial_that_opens_exits_0_and_one_that_does_not_exits_3(
