@@ -318,8 +318,6 @@ def figure(summary: Mapping[str, Any]) -> Figure:
         (axes[1, 0], "translation", "drawer", "force_ripple_n", "force ripple, drawer [N]"),
         (axes[1, 1], "rotation", "door", "persistent_moment_nm", "persistent moment, door [N·m]"),
     )
-    dampings = np.geomspace(TRANSLATIONAL_DAMPINGS_N_S_M[0], TRANSLATIONAL_DAMPINGS_N_S_M[-1])
-    rot_dampings = np.geomspace(ROTATIONAL_DAMPINGS_NM_S_RAD[0], ROTATIONAL_DAMPINGS_NM_S_RAD[-1])
     for ax, study, device, key, label in panels:
         stiffnesses = (
             GRASP_STIFFNESSES_N_M if study == "translation" else GRASP_ROT_STIFFNESSES_NM_RAD
@@ -333,29 +331,9 @@ def figure(summary: Mapping[str, Any]) -> Figure:
             failed = [(xi, yi) for xi, yi, ok in zip(x, y, opened, strict=True) if not ok]
             if failed:
                 ax.scatter(*zip(*failed, strict=True), marker="x", s=80, color=line.get_color())
-        if key == "peak_f_perp_n":
-            ax.plot(
-                dampings,
-                predicted_peak_f_perp_n(dampings),
-                "k--",
-                label="D v_d sinθ/cos²θ (d0 held for good)",
-            )
-        elif key == "persistent_f_perp_n":
-            radius = MECHANISMS["door"].path_radius_m
-            ax.plot(
-                dampings,
-                predicted_persistent_f_perp_n(dampings, radius),
-                "k--",
-                label="D v_d φ, φ = v_d T_MA / 2r",
-            )
-        elif key == "persistent_moment_nm":
-            radius = MECHANISMS["door"].path_radius_m
-            ax.plot(
-                rot_dampings,
-                predicted_moment_nm(rot_dampings, radius),
-                "k--",
-                label="D_rot v_d / r",
-            )
+        trend = _trend(key)
+        if trend is not None:
+            ax.plot(*trend[:2], "k--", label=trend[2])
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("D_rot [N·m·s/rad]" if study == "rotation" else "D [N·s/m]")
@@ -375,6 +353,21 @@ def figure(summary: Mapping[str, Any]) -> Figure:
     )
     fig.tight_layout()
     return fig
+
+
+def _trend(key: str) -> tuple[np.ndarray, np.ndarray, str] | None:
+    """The dashed trend of a panel's ``key``: (dampings, values, label), or None."""
+    radius = MECHANISMS["door"].path_radius_m
+    dampings = np.geomspace(TRANSLATIONAL_DAMPINGS_N_S_M[0], TRANSLATIONAL_DAMPINGS_N_S_M[-1])
+    if key == "peak_f_perp_n":
+        return dampings, predicted_peak_f_perp_n(dampings), "D v_d sinθ/cos²θ (d0 held for good)"
+    if key == "persistent_f_perp_n":
+        values = predicted_persistent_f_perp_n(dampings, radius)
+        return dampings, values, "D v_d φ, φ = v_d T_MA / 2r"
+    if key == "persistent_moment_nm":
+        rot = np.geomspace(ROTATIONAL_DAMPINGS_NM_S_RAD[0], ROTATIONAL_DAMPINGS_NM_S_RAD[-1])
+        return rot, predicted_moment_nm(rot, radius), "D_rot v_d / r"
+    return None
 
 
 def predicted_peak_f_perp_n(damping_n_s_m: np.ndarray) -> np.ndarray:
