@@ -67,6 +67,7 @@ from pliant.control.limits import (
     CollisionAvoidanceParams,
     Constraint,
 )
+from pliant.control.model_tangent import ModelTangentDirection, ModelTangentDirectionParams
 from pliant.control.operator import (
     DirectionSourceParams,
     MechanismOperator,
@@ -117,6 +118,8 @@ __all__ = [
     "JointPDParams",
     "Kinematics",
     "MechanismOperator",
+    "ModelTangentDirection",
+    "ModelTangentDirectionParams",
     "MovingAverage",
     "MovingAverageParams",
     "OperatorOutput",

@@ -14,6 +14,7 @@ import numpy as np
 
 from pliant.control import defaults
 from pliant.control.estimator import GATED_MIN_SPEED_FRACTION, DirectionEstimatorParams
+from pliant.control.model_tangent import ModelTangentDirectionParams
 from pliant.control.operator import DirectionSourceParams
 from pliant.control.strategies import (
     FixedDirectionParams,
@@ -21,6 +22,8 @@ from pliant.control.strategies import (
     PathFitDirectionParams,
 )
 from pliant.errors import ParameterError
+from pliant.experiments.params import identifier_params
+from pliant.sim.grasp import GraspParams
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,13 @@ def _gated(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
 
 def _quick(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
     return defaults.quick_estimator(d0, v_d, window)
+
+
+def _fitted(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
+    # the identifier with the simulated grasp's compliance, as beside every trial
+    return ModelTangentDirectionParams(
+        defaults.estimator(d0, v_d, window), identifier_params(GraspParams())
+    )
 
 
 def _plain_sma(v_d: float, window: float, d0: np.ndarray) -> DirectionSourceParams:
@@ -78,6 +88,12 @@ METHODS: dict[str, Method] = {
             "ours: gated, and a window of coherent motion doing work is trusted at once",
             True,
             _quick,
+        ),
+        Method(
+            "fitted",
+            "ours: gated, then the tangent of the identified circle or line once it is sure",
+            True,
+            _fitted,
         ),
         Method(
             "paper", "the paper's method: plain SMA estimate, projection eq. (3)", True, _plain_sma

@@ -70,7 +70,8 @@ def test_the_registry_is_the_table_of_the_docs() -> None:
 @pytest.mark.parametrize("window", [0.3, 1.0])
 def test_every_method_builds_resets_and_steps(name: str, v_d: float, window: float) -> None:
     params = method(name).direction(v_d, window, 2.0 * D0)  # d0 need not be unit
-    described = getattr(params, "inner", params)  # the stall probe wraps its estimator
+    described = getattr(params, "fallback", params)  # fitted falls back on the gated source
+    described = getattr(described, "inner", described)  # the stall probe wraps its estimator
     assert described.window_s == window
     np.testing.assert_allclose(described.d0, D0)
     source = params.build()
@@ -98,6 +99,7 @@ def test_projection_flags_are_as_registered() -> None:
     assert {name: m.project for name, m in METHODS.items()} == {
         "gated": True,
         "quick": True,
+        "fitted": True,
         "paper": True,
         "no_projection": False,
         "fixed": False,
