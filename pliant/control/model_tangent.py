@@ -108,37 +108,44 @@ class ModelTangentDirectionParams:
         return ModelTangentDirection(self)
 
 
-def model_tangent(
-    estimate: ArticulationEstimate, handle_m: tuple[float, float, float]
-) -> tuple[np.ndarray, float, float] | None:
-    """The unit tangent (3,) of the identified model at ``handle_m`` [m], the handle's distance
-    from the model [m] and the fit's noise σ̂ [m]; None for a degenerate point (on the
-    circle's axis).
+ModelFloats = tuple[bool, tuple[float, ...], tuple[float, float, float], float, float]
+"""An estimate as Python floats for the tick: (revolute, the circle's centre or the line's
+point (3,), the oriented axis or direction (3,), the radius (0 for a line), the fit's noise)."""
+
+
+def model_floats(estimate: ArticulationEstimate) -> ModelFloats:
+    """The model of ``estimate`` that steers (its circle for a revolute, else its line) as
+    floats, computed once per refit."""
+    if estimate.type is ArticulationType.REVOLUTE and estimate.circle is not None:
+        circle = estimate.circle
+        centre = tuple(circle.centre_m.tolist())
+        axis = tuple(circle.axis.tolist())
+        return True, centre, axis, circle.radius_m, circle.noise_m
+    line = estimate.line
+    return False, tuple(line.point_m.tolist()), tuple(line.direction.tolist()), 0.0, line.noise_m
+
+
+def tangent_at(
+    model: ModelFloats, hx: float, hy: float, hz: float
+) -> tuple[float, float, float, float] | None:
+    """The unit tangent of ``model`` at the handle ``(hx, hy, hz)`` [m] and the handle's
+    distance from the model [m], ``(tx, ty, tz, deviation)``; None on a circle's axis.
 
     A circle's tangent is ``a × r⊥ / |r⊥|`` (``r⊥`` the offset from the centre across the
     oriented axis ``a``), a line's its direction; both point along the newest motion.
     """
-    hx, hy, hz = handle_m
-    if estimate.type is ArticulationType.REVOLUTE and estimate.circle is not None:
-        circle = estimate.circle
-        cx, cy, cz = circle.centre_m.tolist()
-        ax, ay, az = circle.axis.tolist()
-        rx, ry, rz = hx - cx, hy - cy, hz - cz
-        along = rx * ax + ry * ay + rz * az
-        rx, ry, rz = rx - along * ax, ry - along * ay, rz - along * az
-        rho = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if rho < 1e-9:
-            return None
-        tangent = np.array((ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx)) / rho
-        deviation = math.hypot(rho - circle.radius_m, along)
-        return tangent, deviation, circle.noise_m
-    line = estimate.line
-    px, py, pz = line.point_m.tolist()
-    ux, uy, uz = line.direction.tolist()
+    revolute, (px, py, pz), (ax, ay, az), radius, _ = model
     rx, ry, rz = hx - px, hy - py, hz - pz
-    along = rx * ux + ry * uy + rz * uz
-    rx, ry, rz = rx - along * ux, ry - along * uy, rz - along * uz
-    return line.direction.copy(), math.sqrt(rx * rx + ry * ry + rz * rz), line.noise_m
+    along = rx * ax + ry * ay + rz * az
+    rx, ry, rz = rx - along * ax, ry - along * ay, rz - along * az
+    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if not revolute:
+        return ax, ay, az, rho
+    if rho < 1e-9:
+        return None
+    inv = 1.0 / rho
+    tx, ty, tz = (ay * rz - az * ry) * inv, (az * rx - ax * rz) * inv, (ax * ry - ay * rx) * inv
+    return tx, ty, tz, math.hypot(rho - radius, along)
 
 
 class ModelTangentDirection:
@@ -162,6 +169,8 @@ class ModelTangentDirection:
         self.fallback.reset(d0)
         self.identifier.reset()
         self._off_from: tuple[float, float, float] | None = None  # handle left the model [m]
+        self._model: ArticulationEstimate | None = None  # the estimate self._floats is of
+        self._floats: ModelFloats | None = None
         self.steering = False
 
     def step(
@@ -193,23 +202,27 @@ class ModelTangentDirection:
         params = self.params
         if model is None or not estimate.trusted or model.type_confidence < params.min_confidence:
             return estimate
+        if model is not self._model:  # a refit: its floats once
+            self._model, self._floats = model, model_floats(model)
         hx, hy, hz = inputs.floats("p_world_hand", p_world_hand, 3, "m")
         if self._compliance:
             fx, fy, fz = inputs.floats("f_world", f_world, 3, "N")
             c = self._compliance
             hx, hy, hz = hx + c * fx, hy + c * fy, hz + c * fz
-        found = model_tangent(model, (hx, hy, hz))
+        found = tangent_at(self._floats, hx, hy, hz)
         if found is None:
             return estimate
-        tangent, deviation, noise = found
-        if deviation > max(params.max_deviation_sigmas * noise, params.min_deviation_m):
+        tx, ty, tz, deviation = found
+        limit = params.max_deviation_sigmas * self._floats[4]
+        if deviation > (limit if limit > params.min_deviation_m else params.min_deviation_m):
             self._left_model((hx, hy, hz))
             return estimate
         self._off_from = None
-        if float(tangent @ estimate.direction) < self._cos_max:
+        dx, dy, dz = estimate.direction.tolist()
+        if tx * dx + ty * dy + tz * dz < self._cos_max:
             return estimate
         self.steering = True
-        return DirectionEstimate(tangent, estimate.v_filtered, True)
+        return DirectionEstimate(np.array((tx, ty, tz)), estimate.v_filtered, True)
 
     def _left_model(self, handle: tuple[float, float, float]) -> None:
         """The handle is off the model: note where it left, restart the record once it has

@@ -12,11 +12,12 @@ from hypothesis import strategies as st
 
 from pliant.control import defaults
 from pliant.control.estimator import DirectionEstimatorParams
-from pliant.control.identification import ArticulationIdentifierParams
+from pliant.control.identification import ArticulationIdentifierParams, ArticulationType
 from pliant.control.model_tangent import (
     ModelTangentDirection,
     ModelTangentDirectionParams,
-    model_tangent,
+    model_floats,
+    tangent_at,
 )
 from pliant.errors import ParameterError
 from tests.control.test_strategies import angle_deg, perpendicular_basis, random_unit, unit
@@ -117,13 +118,20 @@ def test_the_model_tangent_of_a_circle_and_a_line() -> None:
     radius, axis = 0.5, np.array([0.0, 0.0, 1.0])
     for _, p, _, _ in circle_path(radius, axis, 5, 5.0):
         estimate = identifier.step(DT, p)
-    tangent, deviation, noise = model_tangent(estimate, tuple(p.tolist()))
-    assert deviation < 1e-4 and noise >= ArticulationIdentifierParams().min_noise_m
+    model = model_floats(estimate)
+    assert model[0] and model[3] == estimate.circle.radius_m  # a revolute: its circle
+    assert model[4] >= ArticulationIdentifierParams().min_noise_m
+    *tangent, deviation = tangent_at(model, *p.tolist())
+    assert deviation < 1e-4 and np.linalg.norm(tangent) == pytest.approx(1.0)
     centre = estimate.circle.centre_m
-    assert abs(float(tangent @ (p - centre))) < 1e-9  # across the radius
-    outside = tuple((p + 0.01 * unit(p - centre)).tolist())  # 1 cm out
-    assert model_tangent(estimate, outside)[1] == pytest.approx(0.01, rel=1e-3)
-    assert model_tangent(estimate, tuple(centre.tolist())) is None  # on the axis
+    assert abs(float(np.dot(tangent, p - centre))) < 1e-9  # across the radius
+    outside = p + 0.01 * unit(p - centre)  # 1 cm out
+    assert tangent_at(model, *outside.tolist())[3] == pytest.approx(0.01, rel=1e-3)
+    assert tangent_at(model, *centre.tolist()) is None  # on the axis
+    line = identifier.estimate._replace(type=ArticulationType.PRISMATIC)
+    *along, off = tangent_at(model_floats(line), *(p + 0.003 * unit(p - centre)).tolist())
+    np.testing.assert_allclose(along, line.line.direction, atol=1e-15)  # a line's direction
+    assert off > 0.0
 
 
 def test_reset_forgets_the_path_and_holds_d0() -> None:
