@@ -23,8 +23,9 @@ estimator, the fallback) and the identifier and, each tick:
    as one (the new record then needs ``min_points`` pieces before it steers again).
 
 ``v_filtered`` is always the fallback's (the supervisor reads it). The model's tangent is a
-few float operations a tick; the identifier refits once per stored point (every 5 mm or more of
-travel, 0.3 ms: ``benchmarks/identification.py``).
+few float operations a tick, the model's floats taken once per refit; the identifier refits
+in the tick that stores a point (every 5 mm or more of travel: 0.4 ms median, up to 5 ms,
+``benchmarks/identification.py``), which a real robot's 1 kHz loop would move off the tick.
 """
 
 from __future__ import annotations
