@@ -60,7 +60,8 @@ def relative_difference(a: Any, b: Any) -> float:
 
 
 def compare(reference: Path, other: Path, tolerance: float) -> dict[str, Any]:
-    """Per method: trials compared, outcome differences, the largest metric difference."""
+    """Per method in both: trials compared, outcome differences, the largest metric difference,
+    and the trials of those methods that only one directory holds."""
     ref, oth = records(reference), records(other)
     methods: dict[str, dict[str, Any]] = {}
     for name in sorted(set(ref) & set(oth)):
@@ -81,11 +82,12 @@ def compare(reference: Path, other: Path, tolerance: float) -> dict[str, Any]:
                 stats["max_rel"], stats["worst"] = diff, f"{name} {key}"
         if worst > tolerance:
             stats["above"].append(name)
+    common = {name.split("/", 1)[0] for name in ref} & {name.split("/", 1)[0] for name in oth}
     return {
         "reference": str(reference),
         "other": str(other),
         "tolerance": tolerance,
-        "only_in_one": sorted(set(ref) ^ set(oth)),
+        "only_in_one": sorted(n for n in set(ref) ^ set(oth) if n.split("/", 1)[0] in common),
         "methods": methods,
     }
 

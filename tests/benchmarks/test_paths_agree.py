@@ -35,6 +35,7 @@ def test_compare_finds_outcomes_metrics_and_missing_trials(tmp_path: Path) -> No
     _record(a, "gated/lid-0004", "opened", peak_f_perp_n=5.0)
     _record(b, "gated/lid-0004", "timeout", peak_f_perp_n=5.5)
     _record(a, "gated/flap-0005", "opened")
+    _record(b, "quick/flap-0005", "opened")  # a method only one holds is not compared
     (a / "summary.json").write_text("{}")  # not a trial record
     result = paths_agree.compare(a, b, tolerance=1e-6)
     stats = result["methods"]["gated"]
