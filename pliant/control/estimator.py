@@ -53,7 +53,7 @@ before.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -259,19 +259,13 @@ class DirectionEstimatorParams:
         :data:`QUICK_MIN_SPEED_FRACTION` · v_d after :data:`QUICK_MIN_TIME_S`, τ_c
         :data:`QUICK_COHERENCE_TIME_S`, off from a push of :data:`QUICK_MAX_PUSH_N`
         (docs/controller.md §2)."""
-        v_d = checks.positive("v_d_m_s", v_d_m_s)
-        return cls(
-            window_s,
-            d0,
-            min_speed_m_s=GATED_MIN_SPEED_FRACTION * v_d,
-            min_displacement_m=GATED_MIN_DISPLACEMENT_M,
-            max_turn_rate_rad_s=GATED_MAX_TURN_RATE_RAD_S,
+        return replace(
+            cls.gated(window_s, d0, v_d_m_s, nominal_dt_s),
             min_coherence=QUICK_MIN_COHERENCE,
-            coherent_min_speed_m_s=QUICK_MIN_SPEED_FRACTION * v_d,
+            coherent_min_speed_m_s=QUICK_MIN_SPEED_FRACTION * v_d_m_s,
             coherent_max_push_n=QUICK_MAX_PUSH_N,
             coherent_min_time_s=QUICK_MIN_TIME_S,
             coherence_time_s=QUICK_COHERENCE_TIME_S,
-            nominal_dt_s=nominal_dt_s,
         )
 
     @classmethod

@@ -176,6 +176,7 @@ class ArticulationIdentifier:
         self._spacing_sq = self._spacing_m**2
         self._estimate: ArticulationEstimate | None = None
         self._fits = 0
+        self._handle: tuple[float, float, float] | None = None  # the last step's handle [m]
 
     @property
     def points(self) -> np.ndarray:
@@ -186,6 +187,11 @@ class ArticulationIdentifier:
     def estimate(self) -> ArticulationEstimate | None:
         """The latest estimate (None before ``min_points`` points are held)."""
         return self._estimate
+
+    @property
+    def handle_m(self) -> tuple[float, float, float] | None:
+        """The handle's position of the last step, ``p_hand + c f`` [m] (None before one)."""
+        return self._handle
 
     @property
     def fits(self) -> int:
@@ -229,6 +235,7 @@ class ArticulationIdentifier:
             raise ParameterError(
                 f"p_world_hand and f_world must be finite, got {p_world_hand!r}, {f_world!r}"
             )
+        self._handle = (px, py, pz)
         total = self._sum
         total[0] += px * dt
         total[1] += py * dt

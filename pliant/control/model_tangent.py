@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliant.control import checks, inputs
+from pliant.control import checks
 from pliant.control.checks import ArrayLike
 from pliant.control.estimator import DirectionEstimate, DirectionSource
 from pliant.control.identification import (
@@ -205,11 +205,7 @@ class ModelTangentDirection:
             return estimate
         if model is not self._model:  # a refit: its floats once
             self._model, self._floats = model, model_floats(model)
-        hx, hy, hz = inputs.floats("p_world_hand", p_world_hand, 3, "m")
-        if self._compliance:
-            fx, fy, fz = inputs.floats("f_world", f_world, 3, "N")
-            c = self._compliance
-            hx, hy, hz = hx + c * fx, hy + c * fy, hz + c * fz
+        hx, hy, hz = self.identifier.handle_m  # p_hand + c f, as the identifier recorded it
         found = tangent_at(self._floats, hx, hy, hz)
         if found is None:
             return estimate

@@ -269,3 +269,13 @@ def test_the_grasp_compliance_is_taken_out_with_the_force():
         corrected.step(DT, hand[-1])
     with pytest.raises(ParameterError, match="f_world"):
         corrected.step(DT, hand[-1], [0.0, math.inf, 0.0])
+
+
+def test_the_handle_of_the_last_step_is_the_corrected_hand() -> None:
+    identifier = ArticulationIdentifierParams(grasp_compliance_m_n=1e-3).build()
+    assert identifier.handle_m is None
+    p, f = np.array([0.5, -0.2, 0.9]), np.array([10.0, 0.0, -4.0])
+    identifier.step(1e-3, p, f)
+    np.testing.assert_array_equal(identifier.handle_m, p + 1e-3 * f)
+    identifier.reset()
+    assert identifier.handle_m is None
