@@ -147,6 +147,14 @@ def bench(
             show_default="all of them",
         ),
     ] = None,
+    unlatched: Annotated[
+        bool,
+        typer.Option(
+            "--unlatched",
+            help="Only the trials whose mechanism no latch holds (what an estimator's start "
+            "costs where nothing resists it).",
+        ),
+    ] = False,
     json_output: JsonOutput = False,
 ) -> None:
     """Every method on a randomized suite of one-DoF mechanisms (docs/benchmark.md).
@@ -170,6 +178,8 @@ def bench(
             progress(drawing)
         with common.progress_console.status(drawing):
             drawn = suite_trials(suite, trials, picked, workers)
+        if unlatched:
+            drawn = [trial for trial in drawn if not trial.spec.mechanism.latch.breakaway_force_n]
         described = suite_description(suite, len(drawn), picked)
         benchmark.run_bench(
             [(trial.name, trial.spec) for trial in drawn],

@@ -264,10 +264,13 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     to open (opened trials only) and the outcome counts; ``missing`` counts planned trials
     without a record. Failures (every outcome but ``opened``, errors included) are listed.
 
-    The projection of eq. (3) is compared on the same trials (:func:`projection_effect`).
+    The projection of eq. (3) is compared on the same trials (:func:`projection_effect`). Each
+    method's ``unlatched`` entry has the same statistics over the trials without a latch (or
+    with a 0 N one), where the estimate's start costs force and time for nothing.
 
     Returns:
-        ``{"suite": ..., "methods": {method: {stats..., "families": {family: stats}}},
+        ``{"suite": ..., "methods": {method: {stats..., "families": {family: stats},
+        "unlatched": stats}},
         "projection": projection_effect(...), "failures": [{"method", "trial", "outcome",
         "reason", **failure_conditions}], "beyond_force_limit": {family: ...}}``
         (:func:`pliant.experiments.conditions.beyond_force_limit`).
@@ -286,8 +289,14 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
         "beyond_force_limit": beyond_force_limit(records, conditions=conditions),
         "failures": [],
     }
+    unlatched = {
+        record["trial"] for chosen in records.values() for record in chosen if not _latched(record)
+    }
     for name, chosen in records.items():
         stats = _stats(chosen, len(trials))
+        stats["unlatched"] = _stats(
+            [record for record in chosen if record["trial"] in unlatched], len(unlatched)
+        )
         stats["families"] = {
             family: _stats(
                 [record for record in chosen if record["family"] == family],
@@ -312,6 +321,12 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     plot_success(summary, out / SUCCESS_PNG)
     plot_f_perp(records, out / F_PERP_PNG)
     return journal.json_ready(summary)
+
+
+def _latched(record: Mapping[str, Any]) -> bool:
+    """Whether the mechanism of ``record`` has a latch that holds it (break-away force > 0)."""
+    latch = record["spec"]["mechanism"].get("latch")
+    return bool(latch) and float(latch["breakaway_force_n"]) > 0.0
 
 
 def redraw_shares(
@@ -378,6 +393,7 @@ def markdown(summary: Mapping[str, Any]) -> str:
         for name, stats in methods.items():
             cells = [_opened(stats["families"][family]) for family in families]
             text += f"| {name} | " + " | ".join(cells) + " |\n"
+    text += unlatched_table(methods)
     text += identification_table(methods)
     redraws = summary.get("redraws")
     if redraws:
@@ -426,6 +442,26 @@ def markdown(summary: Mapping[str, Any]) -> str:
                 text += f"({failure['reason']}); {_conditions(failure)}\n"
             if len(own) > FAILURES_SHOWN:
                 text += f"  - … and {len(own) - FAILURES_SHOWN} more ({SUMMARY_JSON})\n"
+    return text
+
+
+def unlatched_table(methods: Mapping[str, Any]) -> str:
+    """The methods on the trials where no latch holds the mechanism: what the estimate costs
+    before it trusts the motion (issue 13: peak f⊥ and the time to a direction within 5°)."""
+    if not methods or not any(stats["unlatched"]["trials"] for stats in methods.values()):
+        return ""
+    text = (
+        "\nTrials without a latch (nothing holds the mechanism):\n\n"
+        "| method | opened | peak f⊥ median [N] | direction within 5° [s after motion starts], "
+        "median |\n"
+        "|---|---|---|---|\n"
+    )
+    for name, stats in methods.items():
+        own = stats["unlatched"]
+        text += (
+            f"| {name} | {_opened(own)} | {number(own['median_peak_f_perp_n'])} "
+            f"| {number(own['median_direction_convergence_s'], 2)} |\n"
+        )
     return text
 
 

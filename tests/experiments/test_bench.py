@@ -26,6 +26,7 @@ from pliant.experiments.bench import (
     projection_effect,
     run_bench,
     summarize_bench,
+    unlatched_table,
 )
 from pliant.experiments.methods import METHODS
 from pliant.experiments.suites import suite, suite_description
@@ -142,6 +143,10 @@ def test_bench_journal_resume_and_summary(tmp_path: Path, trials: list, methods:
         "start_push_n",
     }
     assert set(summary["beyond_force_limit"]) == {"drawer", "door_left"}
+    free = [name for name, spec in planned if spec.mechanism.latch.breakaway_force_n == 0.0]
+    for stats in summary["methods"].values():
+        assert STATS_KEYS <= set(stats["unlatched"])
+        assert stats["unlatched"]["trials"] == len(free)
 
     text = (tmp_path / SUMMARY_MD).read_text()
     assert text == markdown(summary)
@@ -189,6 +194,29 @@ def test_projection_is_compared_on_the_trials_both_methods_opened() -> None:
     assert none_common is not None and none_common["trials"] == 0
     assert none_common["ratio"] is None
     assert projection_effect({"paper": records["paper"]}) is None
+
+
+def test_theunlatched_table_reads_each_methods_unlatched_statistics() -> None:
+    def stats(trials: int, opened: int, peak: float | None, convergence: float | None) -> dict:
+        return {
+            "trials": trials,
+            "successes": opened,
+            "missing": 0,
+            "success_rate": opened / trials if trials else None,
+            "median_peak_f_perp_n": peak,
+            "median_direction_convergence_s": convergence,
+        }
+
+    methods = {
+        "paper": {"unlatched": stats(4, 3, 12.84, 0.35)},
+        "quick": {"unlatched": stats(4, 4, 9.12, None)},
+    }
+    text = unlatched_table(methods)
+    assert "Trials without a latch" in text
+    assert "| paper | 3/4 (75%) | 12.8 | 0.35 |" in text
+    assert "| quick | 4/4 (100%) | 9.1 | – |" in text
+    assert unlatched_table({"paper": {"unlatched": stats(0, 0, None, None)}}) == ""
+    assert unlatched_table({}) == ""
 
 
 def test_a_directory_of_another_suite_is_refused(tmp_path: Path, trials: list) -> None:
@@ -265,3 +293,18 @@ def test_cli_help_and_a_bad_suite() -> None:
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: suite must be one of")
+
+
+def test_cli_unlatched_runs_only_the_trials_no_latch_holds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(runner_module, "run_trial", stub_trial)
+    drawn = suite("smoke", 9)
+    free = [name for name, spec in drawn if spec.mechanism.latch.breakaway_force_n == 0.0]
+    assert 0 < len(free) < len(drawn)  # the smoke suite has both kinds in its first nine
+    args = ["bench", "--suite", "smoke", "--trials", "9", "--methods", "gated", "--workers", "1"]
+    result = runner.invoke(cli.app, [*args, "--unlatched", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert json.loads((tmp_path / PLAN_FILE).read_text())["trials"] == free
+    summary = json.loads((tmp_path / SUMMARY_JSON).read_text())
+    assert summary["methods"]["gated"]["unlatched"]["trials"] == len(free)
