@@ -29,25 +29,31 @@ output is always a unit vector: the new estimate, the held one exactly, or one t
 the new estimate from the held one.
 
 An optional **coherence rule** (the ``quick`` preset, :meth:`DirectionEstimatorParams.quick`)
-lets the estimate trust the motion before the displacement gate opens, as soon as the SMA's
-window says that the mechanism moves. With ``ṡ`` the measured velocity smoothed by a
+lets the estimate trust the motion before the displacement gate opens, as soon as the recent
+motion says that the mechanism moves. With ``ṡ`` the measured velocity smoothed by a
 first-order low-pass of time constant ``τ_c`` (the encoders' count noise removed, the motion
-kept), the window's **coherence**
+kept), the **coherence** of the rule's window ``T_c = min(T_MA, coherent_min_time_s)``
 
-    c(t) = |∫_{t−T_MA}^{t} ṡ dτ| / ∫_{t−T_MA}^{t} |ṡ| dτ  ∈ [0, 1]
+    c(t) = |∫_{t−T_c}^{t} ṡ dτ| / ∫_{t−T_c}^{t} |ṡ| dτ  ∈ [0, 1]
 
 is 1 for a straight motion and at most 1/2 for any back-and-forth whose period fits in the
-window (a closed loop is at least twice as long as its diameter). An estimate is then also
-taken when the window holds ``min(T_MA, coherent_min_time_s)`` of samples, ``c >=
-min_coherence``,
-``|ṗ_filt| >= coherent_min_speed_m_s`` and the hand did positive work on the mechanism over
-the window, ``−∫ f · ṗ_m dτ > 0`` (``f`` the contact force on the hand): a hand that the
-mechanism pushes back (the elastic give of a grasp or a held latch letting go, a lid's weight)
-is not opening it. Once the push along the held direction has reached
-``coherent_max_push_n`` the rule is off until reset: the mechanism is held by a catch, whose
-first motion mixes the hand's elastic release with the path, and the estimate waits for the
-displacement gate as without the rule. The reversal, retreat and turn-rate gates apply as
-before.
+window (a closed loop is at least twice as long as its diameter). The window is the rule's own,
+not the SMA's: a long ``T_MA`` would keep the grasp's jerk at the start in view for as long and
+dilute a motion that starts late, while what the rule asks is whether the hand moves now. The
+rule holds once ``T_c`` has passed since reset, when ``c >= min_coherence``, the window's mean
+speed ``|∫ ṗ_m dτ| / T_c >= coherent_min_speed_m_s``, the hand did positive work on the
+mechanism over the window, ``−∫ f · ṗ_m dτ > 0`` (``f`` the contact force on the hand: a hand
+that the mechanism pushes back, the elastic give of a grasp or a held latch letting go, a lid's
+weight, is not opening it), and the window's mean velocity is within
+``coherent_max_angle_rad`` of the SMA's ``ṗ_filt`` (a short window can hold only the return of
+the grasp's jerk at the start, straight and coherent, while the SMA holds it out and back and
+sees the mechanism's motion). While the rule holds and the displacement gate does not, the
+estimate is the normalised mean velocity over the rule's window (the SMA may still hold the
+jerk); once the gate is open it is the SMA's ``ṗ_filt``, as without the rule. Once the push
+along the held direction has reached ``coherent_max_push_n`` the rule is off until reset: the
+mechanism is held by a catch, whose first motion mixes the hand's elastic release with the
+path, and the estimate waits for the displacement gate as without the rule. The reversal,
+retreat and turn-rate gates apply as before.
 """
 
 from __future__ import annotations
@@ -66,9 +72,10 @@ from pliant.errors import ParameterError
 _NO_FORCE = np.zeros(3)  # the compiled step's force when the caller gives none
 _NO_FORCE.setflags(write=False)
 
-# The bits of tick_kernels.estimator_step's result (there as UPDATED, GREW, TRUSTED; here
+# The bits of tick_kernels.estimator_step's result (there as UPDATED, GREW, TRUSTED,
+# JUDGED_GREW; here
 # without importing numba).
-_UPDATED, _GREW, _TRUSTED = 1, 2, 4
+_UPDATED, _GREW, _TRUSTED, _JUDGED_GREW = 1, 2, 4, 8
 
 #: Speed below which the paper variant cannot normalise ``ṗ_filt`` and holds ``d`` [m/s]: far
 #: below any real motion, it only guards the division of Sec. II-C against an exact zero.
@@ -120,6 +127,12 @@ QUICK_MIN_TIME_S = 0.3
 """Time since reset before the ``quick`` estimator's coherence rule judges the window [s] (the
 window's own length when shorter): the paper's shortest T_MA, longer than the grasp's jerk when
 the controller starts (docs/controller.md §2)."""
+
+QUICK_MAX_ANGLE_RAD = math.acos(QUICK_MIN_COHERENCE)
+"""Largest angle between the ``quick`` rule's window and the SMA for the rule to hold [rad]
+(36.9°, the angle whose cosine is the rule's coherence): when the mechanism moves both windows
+see that motion, while the end of the grasp's jerk at the start, coherent in the rule's short
+window, is cancelled by its start in the SMA's longer one (docs/controller.md §2)."""
 
 QUICK_COHERENCE_TIME_S = 0.02
 """Time constant τ_c of the low-pass the coherence smooths the hand's velocity with [s]
@@ -180,12 +193,15 @@ class DirectionEstimatorParams:
         min_coherence: the coherence rule (module docstring): the window's coherence ``c``
             from which an estimate is taken although the displacement or speed gate holds, in
             [0, 1]; 0 (the default) disables the rule.
-        coherent_min_speed_m_s: the filtered speed ``|ṗ_filt|`` the coherence rule needs
-            [m/s], > 0.
+        coherent_min_speed_m_s: the mean speed ``|∫ ṗ_m dτ| / T_c`` over the rule's window
+            that the coherence rule needs [m/s], > 0.
         coherent_max_push_n: the push ``−f · d`` along the held direction [N], > 0, from
             which the coherence rule is off until reset (``inf``: never).
-        coherent_min_time_s: time since reset before the coherence rule judges the window
-            [s], > 0; the window's length ``window_s`` when that is shorter.
+        coherent_max_angle_rad: the largest angle between the mean velocity over the rule's
+            window and the SMA's ``ṗ_filt`` for the rule to hold [rad], in (0, π] (π, the
+            default: no check).
+        coherent_min_time_s: the length ``T_c`` of the window the coherence rule judges, and
+            the time since reset before it judges [s], > 0; ``window_s`` when that is shorter.
         coherence_time_s: time constant τ_c of the low-pass ``ṡ`` that ``c`` is computed from
             [s], > 0.
         nominal_dt_s: expected control period [s], > 0; sizes the SMA buffer only.
@@ -203,6 +219,7 @@ class DirectionEstimatorParams:
     min_coherence: float = 0.0
     coherent_min_speed_m_s: float = 0.002
     coherent_max_push_n: float = math.inf
+    coherent_max_angle_rad: float = math.pi
     coherent_min_time_s: float = QUICK_MIN_TIME_S
     coherence_time_s: float = QUICK_COHERENCE_TIME_S
     nominal_dt_s: float = 1e-3
@@ -231,6 +248,8 @@ class DirectionEstimatorParams:
         push = self.coherent_max_push_n
         if not (isinstance(push, (int, float)) and push == math.inf):  # inf: never off
             set_(self, "coherent_max_push_n", checks.positive("coherent_max_push_n", push))
+        angle = checks.positive("coherent_max_angle_rad", self.coherent_max_angle_rad, math.pi)
+        set_(self, "coherent_max_angle_rad", angle)
 
     @classmethod
     def gated(
@@ -257,13 +276,14 @@ class DirectionEstimatorParams:
         """The ``quick`` estimator for an attractor speed ``v_d_m_s`` [m/s], > 0: the gates of
         :meth:`gated` and the coherence rule, coherence :data:`QUICK_MIN_COHERENCE` at
         :data:`QUICK_MIN_SPEED_FRACTION` · v_d after :data:`QUICK_MIN_TIME_S`, τ_c
-        :data:`QUICK_COHERENCE_TIME_S`, off from a push of :data:`QUICK_MAX_PUSH_N`
-        (docs/controller.md §2)."""
+        :data:`QUICK_COHERENCE_TIME_S`, off from a push of :data:`QUICK_MAX_PUSH_N`, its
+        window and the SMA within :data:`QUICK_MAX_ANGLE_RAD` (docs/controller.md §2)."""
         return replace(
             cls.gated(window_s, d0, v_d_m_s, nominal_dt_s),
             min_coherence=QUICK_MIN_COHERENCE,
             coherent_min_speed_m_s=QUICK_MIN_SPEED_FRACTION * v_d_m_s,
             coherent_max_push_n=QUICK_MAX_PUSH_N,
+            coherent_max_angle_rad=QUICK_MAX_ANGLE_RAD,
             coherent_min_time_s=QUICK_MIN_TIME_S,
             coherence_time_s=QUICK_COHERENCE_TIME_S,
         )
@@ -356,15 +376,24 @@ class DirectionEstimator:
         self.params = params
         compiled = paths.chosen(compiled)
         self._coherence_rule = params.min_coherence > 0.0
-        # with the coherence rule the window also holds ṡ (3), |ṡ| and f · ṗ_m
-        size = 8 if self._coherence_rule else 3
         self._sma = MovingAverage(
-            MovingAverageParams(params.window_s, size=size, nominal_dt_s=params.nominal_dt_s),
-            compiled,
+            MovingAverageParams(params.window_s, nominal_dt_s=params.nominal_dt_s), compiled
         )
         self._coherent_speed_sq = params.coherent_min_speed_m_s**2
         self._judged_after_s = min(params.window_s, params.coherent_min_time_s)
+        # the coherence rule's window T_c: ṗ_m (3), ṡ (3), |ṡ| and f · ṗ_m (None without it)
+        self._judged = (
+            MovingAverage(
+                MovingAverageParams(self._judged_after_s, size=8, nominal_dt_s=params.nominal_dt_s),
+                compiled,
+            )
+            if self._coherence_rule
+            else None
+        )
         self._inv_tau = 1.0 / params.coherence_time_s
+        # -1: no check (π); otherwise the cosine the rule's window and the SMA must reach
+        angle = params.coherent_max_angle_rad
+        self._cos_max_angle = -1.0 if angle == math.pi else math.cos(angle)
         self._kernels = self._sma._kernels
         self._deadzone_sq = params.deadzone_m_s**2
         self._min_speed_sq = params.min_speed_m_s**2
@@ -390,6 +419,7 @@ class DirectionEstimator:
                 self._inv_tau,
                 params.coherent_max_push_n,
                 self._judged_after_s,
+                self._cos_max_angle,
             )
         )
         self.reset()
@@ -414,9 +444,12 @@ class DirectionEstimator:
         self._disp = [0.0, 0.0, 0.0]  # (3,) ∫ ṗ_m dt since reset [m]
         self._smooth = [0.0, 0.0, 0.0]  # (3,) the coherence rule's low-pass ṡ [m/s]
         self._elapsed = 0.0  # time since reset [s]
+        self._judged_velocity = (0.0, 0.0, 0.0)  # (3,) mean ṗ_m over the rule's window [m/s]
         self._coherence = 0.0  # the window's coherence after the last step
         self._pushed = False  # the push reached coherent_max_push_n: the rule is off
         self._sma.reset()
+        if self._judged is not None:
+            self._judged.reset()
         if self._kernels is not None:  # tick_kernels.estimator_step's layout
             self._state = np.zeros(30)
             self._state[3:6] = direction
@@ -429,6 +462,17 @@ class DirectionEstimator:
         if self._kernels is not None:
             return float(self._state[28])
         return self._coherence
+
+    @property
+    def judged_velocity_m_s(self) -> np.ndarray:
+        """Mean measured velocity over the coherence rule's window ``T_c`` after the last step,
+        world frame, shape (3,) [m/s] (module docstring): the estimate the rule takes when it
+        holds and the displacement gate does not; zeros without the rule."""
+        if self._kernels is not None:
+            if not self._coherence_rule:
+                return np.zeros(3)
+            return self._state[19:22].copy()
+        return np.array(self._judged_velocity)
 
     @property
     def displacement_m(self) -> np.ndarray:
@@ -487,6 +531,9 @@ class DirectionEstimator:
         if self._gate_open or coherent:
             fx, fy, fz = v_filtered.tolist()
             speed_sq = fx * fx + fy * fy + fz * fz
+            if not (self._gate_open and speed_sq >= self._min_speed_sq) and coherent:
+                fx, fy, fz = self._judged_velocity  # what the rule judged, not the longer SMA
+                speed_sq = fx * fx + fy * fy + fz * fz
             if coherent or speed_sq >= self._min_speed_sq:
                 inv = 1.0 / math.sqrt(speed_sq)
                 ux, uy, uz = fx * inv, fy * inv, fz * inv  # d_filt of Sec. II-C
@@ -507,8 +554,9 @@ class DirectionEstimator:
         self, dt: float, sample: tuple[float, float, float], f_world: np.ndarray | None
     ) -> tuple[np.ndarray, bool]:
         """The SMA's step with the coherence rule: the deadzoned velocity ``sample`` (3,)
-        [m/s] into the low-pass ``ṡ`` (gain ``1 − exp(−dt / τ_c)``), the window of
-        (sample, ṡ, |ṡ|, f · sample) → ṗ_filt (3,) [m/s] and whether the rule holds."""
+        [m/s] into the SMA (→ ṗ_filt (3,) [m/s]) and into the low-pass ``ṡ`` (gain
+        ``1 − exp(−dt / τ_c)``), the rule's window of (sample, ṡ, |ṡ|, f · sample); ṗ_filt and
+        whether the rule holds."""
         self._elapsed += dt
         a = -math.expm1(-dt * self._inv_tau)
         s = self._smooth
@@ -525,10 +573,12 @@ class DirectionEstimator:
             hx, hy, hz = self._held
             if -(gx * hx + gy * hy + gz * hz) >= self.params.coherent_max_push_n:
                 self._pushed = True
-        mean = self._sma.step(
+        v_filtered = self._sma.step(dt, sample)
+        judged = self._judged.step(
             dt, (px, py, pz, sx, sy, sz, math.sqrt(sx * sx + sy * sy + sz * sz), power)
         )
-        vx, vy, vz, mx, my, mz, path, work = mean.tolist()
+        vx, vy, vz, mx, my, mz, path, work = judged.tolist()
+        self._judged_velocity = (vx, vy, vz)
         net = math.sqrt(mx * mx + my * my + mz * mz)
         # |Σ ṡ dt| <= Σ |ṡ| dt; min() only clips the round-off of the two sums
         self._coherence = min(1.0, net / path) if path > 0.0 else 0.0
@@ -540,7 +590,12 @@ class DirectionEstimator:
             and vx * vx + vy * vy + vz * vz >= self._coherent_speed_sq
             and work < 0.0  # the hand's work on the mechanism is −Σ f · ṗ_m dt > 0
         )
-        return mean[:3], coherent
+        if coherent and self._cos_max_angle > -1.0:  # the SMA sees the same motion
+            ax, ay, az = v_filtered.tolist()
+            dot = ax * vx + ay * vy + az * vz
+            norms = math.sqrt((ax * ax + ay * ay + az * az) * (vx * vx + vy * vy + vz * vz))
+            coherent = dot > 0.0 and dot >= self._cos_max_angle * norms
+        return v_filtered, coherent
 
     def _compiled_step(
         self, dt: float, v_world_hand: np.ndarray, f_world: np.ndarray | None
@@ -555,14 +610,23 @@ class DirectionEstimator:
         direction, trusted = self._kernel_result(status)
         return DirectionEstimate(direction, v_filtered, trusted)
 
-    def _kernel_state(
-        self,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _kernel_state(self) -> tuple[np.ndarray, ...]:
         """The arrays of :func:`pliant.control.tick_kernels.estimator_step` (compiled path):
-        constants, the SMA's ring, sums and counters, the state; the kernel, alone or in the
+        constants, the SMA's ring, sums and counters, those of the coherence rule's window
+        (without the rule the SMA's stand in, unread), the state; the kernel, alone or in the
         operator's, updates them in place."""
         sma = self._sma
-        return self._constants, sma._ring, sma._sums_array, sma._ints, self._state
+        judged = sma if self._judged is None else self._judged
+        return (
+            self._constants,
+            sma._ring,
+            sma._sums_array,
+            sma._ints,
+            judged._ring,
+            judged._sums_array,
+            judged._ints,
+            self._state,
+        )
 
     def _kernel_result(self, status: int) -> tuple[np.ndarray, bool]:
         """After the kernel returned ``status`` (its bits): the direction (the held array, or
@@ -573,6 +637,8 @@ class DirectionEstimator:
             self._direction = direction
         if status & _GREW:
             self._sma._grow()
+        if status & _JUDGED_GREW:
+            self._judged._grow()
         return self._direction, status & _TRUSTED != 0
 
 

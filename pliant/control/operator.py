@@ -310,7 +310,9 @@ class MechanismOperator:
         if not dt < rotation._dt_max:
             rotation._refuse(dt)
         estimator = self.estimator
-        constants, ring, sums, ints, state = estimator._kernel_state()
+        constants, ring, sums, ints, judged_ring, judged_sums, judged_ints, state = (
+            estimator._kernel_state()
+        )
         out = np.empty(22)
         status = self._kernels.operator_step(
             dt,
@@ -323,6 +325,9 @@ class MechanismOperator:
             ring,
             sums,
             ints,
+            judged_ring,
+            judged_sums,
+            judged_ints,
             state,
             self._tables,
             self._project,

@@ -19,15 +19,17 @@ State layouts (the blocks own the arrays; a kernel updates them in place):
 - SMA (:func:`sma_step`): ``ring`` (size + 1, buffer): row 0 the sample periods, rows 1.. the
   samples times their periods; ``sums`` (size + 1,): Σ dt, then Σ v dt; ``ints`` (3,) int64:
   the ring index of the oldest sample, the number of samples, the ring's capacity (≤ buffer).
-- Estimator (:func:`estimator_step`): ``constants`` (13,): window [s], deadzone² [m²/s²], min
+- Estimator (:func:`estimator_step`): ``constants`` (14,): window [s], deadzone² [m²/s²], min
   speed² [m²/s²], min displacement² [m²], reject reversal (1/0), reject retreat (1/0), max turn
   rate [rad/s] (inf: none), min dot, min coherence (0: no coherence rule), the rule's min
-  speed² [m²/s²], 1 / τ_c [1/s], the rule's max push [N], the time from which it judges [s];
+  speed² [m²/s²], 1 / τ_c [1/s], the rule's max push [N], its window T_c and the time from
+  which it judges [s], the cosine its window and the SMA must reach (-1: no check);
   ``state`` (30,): net displacement
-  (3) [m], held direction (3), trusted (1/0), displacement gate open (1/0), the SMA's sample
-  (8: the deadzoned velocity, then with the coherence rule ṡ, |ṡ| and f · ṗ_m), the low-pass
-  ṡ (3) [m/s], the SMA's mean (8), the time since reset [s], the coherence, the rule off by
-  the push (1/0). The SMA's ring has 4 rows without the coherence rule, 9 with it.
+  (3) [m], held direction (3), trusted (1/0), displacement gate open (1/0), the samples (8:
+  the deadzoned velocity, the SMA's, then with the coherence rule ṡ, |ṡ| and f · ṗ_m: all 8
+  the rule's window's), the low-pass ṡ (3) [m/s], the rule's window mean (8), the time since
+  reset [s], the coherence, the rule off by the push (1/0). The SMA's ring has 4 rows, the
+  rule's window's 9 (:func:`sma_step`'s layout each).
 
 Every kernel is compiled on first use and cached on disk (``cache=True``), as those of
 :mod:`pliant.control.kernels`. Importing this module imports numba.
@@ -47,6 +49,8 @@ GREW = 2
 to its buffer; the owner gives it a buffer twice the capacity before the next step."""
 TRUSTED = 4
 """Bit of :func:`estimator_step`'s result: the direction comes from the measurement."""
+JUDGED_GREW = 8
+"""Bit of :func:`estimator_step`'s result: as :data:`GREW`, for the coherence rule's window."""
 
 
 @numba.njit(cache=True, nogil=True)
@@ -180,13 +184,17 @@ def estimator_step(
     ring: np.ndarray,
     sums: np.ndarray,
     ints: np.ndarray,
+    judged_ring: np.ndarray,
+    judged_sums: np.ndarray,
+    judged_ints: np.ndarray,
     state: np.ndarray,
     v_filtered: np.ndarray,
 ) -> int:
     """:meth:`pliant.control.estimator.DirectionEstimator.step` for the measured velocity
     ``v`` (3,) [m/s] and the contact force ``f`` (3,) [N] (read by the coherence rule only):
     ṗ_filt into ``v_filtered`` (3,), the direction into ``state[3:6]`` (module docstring for
-    the layouts); the bits :data:`UPDATED`, :data:`GREW`, :data:`TRUSTED`."""
+    the layouts; the ``judged_*`` arrays are the coherence rule's window, unread without the
+    rule); the bits :data:`UPDATED`, :data:`GREW`, :data:`TRUSTED`, :data:`JUDGED_GREW`."""
     vx, vy, vz = v[0], v[1], v[2]
     state[0] += vx * dt
     state[1] += vy * dt
@@ -195,7 +203,7 @@ def estimator_step(
         state[0] * state[0] + state[1] * state[1] + state[2] * state[2] >= constants[3]
     ):
         state[7] = 1.0
-    sample = state[8 : 8 + ring.shape[0] - 1]  # 3, or 8 with the coherence rule
+    sample = state[8:16]  # ṗ_m for the SMA, then all 8 for the coherence rule's window
     if vx * vx + vy * vy + vz * vz < constants[1]:  # Sec. III-B deadzone
         sample[0], sample[1], sample[2] = 0.0, 0.0, 0.0
     else:
@@ -214,10 +222,11 @@ def estimator_step(
         sample[7] = f[0] * px + f[1] * py + f[2] * pz  # the environment's power on the hand
         if -(f[0] * state[3] + f[1] * state[4] + f[2] * state[5]) >= constants[11]:
             state[29] = 1.0
+        status = sma_step(dt, sample[0:3], constants[0], ring, sums, ints, v_filtered)
         mean = state[19:27]
-        status = sma_step(dt, sample, constants[0], ring, sums, ints, mean)
+        if sma_step(dt, sample, constants[12], judged_ring, judged_sums, judged_ints, mean):
+            status |= JUDGED_GREW
         mvx, mvy, mvz = mean[0], mean[1], mean[2]
-        v_filtered[0], v_filtered[1], v_filtered[2] = mvx, mvy, mvz
         mx, my, mz, path = mean[3], mean[4], mean[5], mean[6]
         net = math.sqrt(mx * mx + my * my + mz * mz)
         state[28] = min(1.0, net / path) if path > 0.0 else 0.0
@@ -229,11 +238,19 @@ def estimator_step(
             and mvx * mvx + mvy * mvy + mvz * mvz >= constants[9]
             and mean[7] < 0.0
         )
+        if coherent and constants[13] > -1.0:  # the SMA sees the same motion
+            ax, ay, az = v_filtered[0], v_filtered[1], v_filtered[2]
+            dot = ax * mvx + ay * mvy + az * mvz
+            norms = math.sqrt((ax * ax + ay * ay + az * az) * (mvx * mvx + mvy * mvy + mvz * mvz))
+            coherent = dot > 0.0 and dot >= constants[13] * norms
     else:
-        status = sma_step(dt, sample, constants[0], ring, sums, ints, v_filtered)
+        status = sma_step(dt, sample[0:3], constants[0], ring, sums, ints, v_filtered)
     if state[7] != 0.0 or coherent:
         fx, fy, fz = v_filtered[0], v_filtered[1], v_filtered[2]
         speed_sq = fx * fx + fy * fy + fz * fz
+        if not (state[7] != 0.0 and speed_sq >= constants[2]) and coherent:
+            fx, fy, fz = state[19], state[20], state[21]  # what the rule judged
+            speed_sq = fx * fx + fy * fy + fz * fz
         if coherent or speed_sq >= constants[2]:
             inv = 1.0 / math.sqrt(speed_sq)
             ux, uy, uz = fx * inv, fy * inv, fz * inv  # d_filt of Sec. II-C
@@ -436,6 +453,9 @@ def operator_step(
     ring: np.ndarray,
     sums: np.ndarray,
     ints: np.ndarray,
+    judged_ring: np.ndarray,
+    judged_sums: np.ndarray,
+    judged_ints: np.ndarray,
     estimate: np.ndarray,
     tables: np.ndarray,
     project: bool,
@@ -448,7 +468,20 @@ def operator_step(
     ``out[18:21]``, the direction into ``estimate[3:6]``), :func:`operator_tail`; returns the
     estimator's bits. ``out`` (22,) as :func:`operator_tail`'s."""
     condition_step(dt, reading, R, conditioning, out)
-    status = estimator_step(dt, v, out[0:3], constants, ring, sums, ints, estimate, out[18:21])
+    status = estimator_step(
+        dt,
+        v,
+        out[0:3],
+        constants,
+        ring,
+        sums,
+        ints,
+        judged_ring,
+        judged_sums,
+        judged_ints,
+        estimate,
+        out[18:21],
+    )
     operator_tail(dt, estimate[3:6], v_d_m_s, tables, project, translation, omega, out)
     return status
 

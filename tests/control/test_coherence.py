@@ -68,7 +68,8 @@ def quick(window_s: float, d0: np.ndarray, v_d: float) -> DirectionEstimator:
 )
 def test_output_is_unit_or_held_and_coherence_is_in_0_1(window_s, v_d, d0, steps) -> None:
     """Runs of constant velocity and force: the direction is a unit vector, the held one or one
-    turned by at most the turn rate (the first trusted one: the normalised SMA)."""
+    turned by at most the turn rate (the first trusted one: the normalised SMA, or the
+    normalised mean over the rule's window when the rule trusted before the gates)."""
     est = quick(window_s, d0, v_d)
     held, trusted = est.params.d0, False
     max_turn = est.params.max_turn_rate_rad_s * DT
@@ -84,8 +85,13 @@ def test_output_is_unit_or_held_and_coherence_is_in_0_1(window_s, v_d, d0, steps
                     turn = math.acos(min(1.0, float(out.direction @ held)))
                     assert turn <= max_turn + 1e-9
                 else:
-                    expected = out.v_filtered / np.linalg.norm(out.v_filtered)
-                    np.testing.assert_allclose(out.direction, expected, atol=1e-12)
+                    sources = [out.v_filtered, est.judged_velocity_m_s]
+                    gaps = [
+                        np.linalg.norm(out.direction - v / np.linalg.norm(v))
+                        for v in sources
+                        if np.linalg.norm(v) > 0.0
+                    ]
+                    assert min(gaps) < 1e-12
             held, trusted = out.direction, out.trusted
 
 
@@ -151,6 +157,51 @@ def test_a_straight_motion_doing_work_is_trusted_within_a_window(
     assert est.coherence >= QUICK_MIN_COHERENCE
     error = math.degrees(math.acos(min(1.0, float(outs[-1].direction @ u))))
     assert error < 3.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    window_s=st.floats(0.6, 1.0),
+    v_d=speeds,
+    d0=units,
+    jerk=st.floats(0.0005, 0.0025),
+    stall_s=st.floats(0.1, 0.5),
+    fraction=st.floats(0.3, 1.0),
+    resistance_n=st.floats(2.0, 20.0),
+    seed=st.integers(0, 2**16),
+)
+def test_a_motion_that_starts_late_in_a_long_window_is_trusted_within_0_3_s(
+    window_s, v_d, d0, jerk, stall_s, fraction, resistance_n, seed
+):
+    """The grasp's jerk at the start (out ``jerk`` across the path against the grasp's
+    5000 N/m and back within 0.2 s), a stall, then the mechanism moving along d0 (30° off it,
+    as the suites' d0 errors) against the hand: the rule judges its own 0.3 s, not the long
+    SMA window that still holds the jerk, so it trusts within 0.3 s (plus the low-pass's lag)
+    of the motion's start. While the jerk's return is in the rule's window, that window is
+    coherent and, against a mechanism resisting hard, the hand's work is positive; the SMA
+    then holds the jerk out and back and disagrees, so the rule waits: the first estimate is
+    within 20° of the path and within 5° 0.2 s later (the turn-rate limit's 1 rad/s)."""
+    u = across(d0, seed) * math.sin(math.radians(30.0)) + d0 * math.cos(math.radians(30.0))
+    side = across(u, seed + 1)
+    out_and_back = (jerk * np.sin(math.pi * np.arange(201) * DT / 0.2))[:, None] * side
+    still = np.zeros((round(stall_s / DT), 3))
+    start = len(out_and_back) + len(still)
+    moving = fraction * v_d * (np.arange(1, round(0.6 / DT)) * DT)[:, None] * u
+    positions = np.vstack([out_and_back, still, moving])
+    est = quick(window_s, d0, v_d)
+    errors = []
+    for k, v in enumerate(measured(positions)):
+        f = -5000.0 * float(positions[k + 1] @ side) * side  # the grasp's spring across u
+        if k >= start:
+            f = f - resistance_n * u  # the mechanism resists its motion
+        out = est.step(DT, v, None, f)
+        if out.trusted:
+            errors.append(math.degrees(math.acos(min(1.0, float(out.direction @ u)))))
+            if len(errors) == 1:
+                trusted_at = k
+    assert errors and trusted_at - start <= 0.33 / DT
+    assert errors[0] < 20.0
+    assert errors[200] < 5.0
 
 
 @pytest.mark.parametrize("window_s", [0.2, 0.5])
@@ -241,6 +292,8 @@ def test_quick_trusts_no_later_than_gated(window_s, d0, steps) -> None:
         ("coherent_min_speed_m_s", -1.0),
         ("coherence_time_s", 0.0),
         ("coherence_time_s", math.inf),
+        ("coherent_max_angle_rad", 0.0),
+        ("coherent_max_angle_rad", 3.5),
     ],
 )
 def test_bad_coherence_parameters_name_the_field(name: str, value: float) -> None:

@@ -113,7 +113,7 @@ def velocities(draw_size: int = 300):
 @settings(max_examples=120, deadline=None)
 @given(
     preset=st.sampled_from(("gated", "quick", "paper", "robust")),
-    window_s=st.floats(0.01, 0.3),
+    window_s=st.floats(0.01, 0.6),  # quick's rule judges min(T_MA, 0.3 s): both cases
     d0=arrays(np.float64, 3, elements=st.floats(-1.0, 1.0)).filter(
         lambda v: np.linalg.norm(v) > 1e-3
     ),
@@ -138,6 +138,7 @@ def test_the_estimator_kernel_is_the_direction_estimator(preset, window_s, d0, d
             assert a.trusted == b.trusted
             assert not a.direction.flags.writeable
             assert compiled.coherence == pytest.approx(reference.coherence, abs=TOLERANCE)
+            assert_close(compiled.judged_velocity_m_s, reference.judged_velocity_m_s)
     assert_close(compiled.displacement_m, reference.displacement_m)
 
 

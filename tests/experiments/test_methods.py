@@ -169,9 +169,15 @@ def test_the_quick_estimator_is_gated_plus_the_coherence_rule_in_the_probe(v_d: 
     quick, gated = (method(name).direction(v_d, 0.5, D0) for name in ("quick", "gated"))
     assert isinstance(quick, StallProbeParams)
     assert fields(quick) | {"inner": None} == fields(gated) | {"inner": None}  # the same probe
-    rule = {"min_coherence", "coherent_min_speed_m_s", "coherent_max_push_n"}
+    rule = {
+        "min_coherence",
+        "coherent_min_speed_m_s",
+        "coherent_max_push_n",
+        "coherent_max_angle_rad",
+    }
     differ = {k for k, v in fields(quick.inner).items() if fields(gated.inner)[k] != v}
-    assert {"min_coherence", "coherent_max_push_n"} <= differ <= rule  # the speed: v_d's
+    assert rule - {"coherent_min_speed_m_s"} <= differ <= rule  # the speed: v_d's
+    assert math.degrees(quick.inner.coherent_max_angle_rad) == pytest.approx(36.87, abs=0.01)
     assert quick.inner.min_coherence == 0.8
     assert quick.inner.coherent_min_speed_m_s == pytest.approx(0.2 * v_d)
     assert quick.inner.coherent_max_push_n == quick.start_force_n == 40.0
