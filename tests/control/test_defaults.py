@@ -18,9 +18,11 @@ from pliant.control.estimator import (
     GATED_MIN_DISPLACEMENT_M,
     GATED_MIN_SPEED_FRACTION,
     QUICK_COHERENCE_TIME_S,
+    QUICK_MAX_ANGLE_RAD,
     QUICK_MAX_PUSH_N,
     QUICK_MIN_COHERENCE,
     QUICK_MIN_SPEED_FRACTION,
+    QUICK_MIN_TIME_S,
     DirectionEstimatorParams,
 )
 from pliant.control.operator import MechanismOperator, OperatorParams
@@ -61,7 +63,9 @@ def test_v_d_and_t_ma_defaults_lie_in_the_papers_ranges() -> None:
         f"{GATED_MAX_TURN_RATE_RAD_S:g} rad/s in gated",
         f"c = |∫ ṡ dτ| / ∫ |ṡ| dτ ≥ {QUICK_MIN_COHERENCE:g}",
         f"τ_c = {QUICK_COHERENCE_TIME_S * 1e3:g} ms",
-        f"|ṗ_filt| ≥ {QUICK_MIN_SPEED_FRACTION:g} v_d (2–10 mm/s)",
+        f"|∫ ṗ_m dτ| / T_c ≥ {QUICK_MIN_SPEED_FRACTION:g} v_d (2–10 mm/s)",
+        f"acos({QUICK_MIN_COHERENCE:g}) = {math.degrees(QUICK_MAX_ANGLE_RAD):.1f}° of the SMA",
+        f"the last T_c = {QUICK_MIN_TIME_S:g} s",
         f"has reached {QUICK_MAX_PUSH_N:g} N (the stall probe's",
         f"v_d = {defaults.V_D_M_S} m/s within [{defaults.PAPER_V_D_RANGE_M_S[0]}, "
         f"{defaults.PAPER_V_D_RANGE_M_S[1]}] m/s",
