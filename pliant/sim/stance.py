@@ -66,11 +66,13 @@ BACK_OFF_STEPS = 4
 """Times the nominal stance may back the base away from the furniture and re-pose the arm."""
 
 PATH_ARM_CLEARANCE_M = 0.03
-"""Along the path the arm's watched links (:data:`pliant.sim.proximity.ARM_PROXIMITY_LINKS`)
-keep this far from the static furniture [m]: the controller's arm obstacle damper holds them
-2 cm away (``pliant.experiments.params.ARM_OBSTACLE_DAMPER``), and its path between the
-waypoints is not the set-up IK's. A posture that needs them closer stalls the hand there: a
-forearm skimming a cupboard's bottom panel with the leaf pushed in."""
+"""At the start and along the path the arm's watched links
+(:data:`pliant.sim.proximity.ARM_PROXIMITY_LINKS`) keep this far from the static furniture
+[m]: the controller's arm obstacle damper holds them 2 cm away
+(``pliant.experiments.params.ARM_OBSTACLE_DAMPER``), and its path between the waypoints is not
+the set-up IK's. A posture that needs them closer stalls the hand there: a forearm skimming a
+cupboard's bottom panel with the leaf pushed in, or a wrist 2.6 cm from a wall flap's cabinet
+at the start, where a closing ends (``smoke`` ``flap-0014`` stopped 4.3° open)."""
 
 PATH_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
 """Where along the way to the goal the stance poses the grasp again (shares of the goal)."""
@@ -364,7 +366,8 @@ def _along_the_path(
     wins). Its score becomes the smallest of its
     start's score and the waypoints' joint margins and clearances; it does not ``follow`` if
     a waypoint is out of reach or the robot touches something there, or its arm comes within
-    :data:`PATH_ARM_CLEARANCE_M` of the static furniture (``static``, body ids): a wrist under a
+    :data:`PATH_ARM_CLEARANCE_M` of the static furniture (``static``, body ids) there or at the
+    start (no waypoint passed): a wrist under a
     pushed drawer's handle meets the carcass's bottom panel as the drawer goes in, an arm
     reaching round a cupboard's side meets its panel as the door swings in. The moving part is
     left out (the base's obstacle damper backs away from a leaf swinging towards it)."""
@@ -381,6 +384,12 @@ def _along_the_path(
     with_base = np.r_[True, True, False, [True] * N_ARM]
     R_handle_grasp = R_handle.T @ candidate.R_world_grasp
     q, score = candidate.q, candidate.score
+    data.qpos[:] = model.qpos0  # the start: the closing ends here
+    data.qpos[robot.qpos_adr] = q
+    mujoco.mj_forward(model, data)
+    cap = PATH_ARM_CLEARANCE_M
+    if contacts.clearance_m(data, static, cap, geoms=watched) < cap:
+        return candidate._replace(follows=False, waypoints=0)
     for passed, waypoint in enumerate(path):
         target = (waypoint.p_world_handle, waypoint.R_world_handle @ R_handle_grasp)
         data.qpos[:] = waypoint.qpos
@@ -395,7 +404,6 @@ def _along_the_path(
             mujoco.mj_forward(model, data)
             if contacts.contacts(data, ignored=moving):
                 continue
-            cap = PATH_ARM_CLEARANCE_M
             if contacts.clearance_m(data, static, cap, geoms=watched) < cap:
                 continue
             margin = _margin(posed, lower, upper, contacts.self_clearance_m(data))

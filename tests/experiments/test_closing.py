@@ -4,6 +4,7 @@ judged on ground truth only."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -11,9 +12,10 @@ import pytest
 
 from pliant.experiments.closing import CLOSING_OUTCOMES, CLOSING_SPEED_FACTOR, closed_tolerance
 from pliant.experiments.params import SUPERVISOR
-from pliant.experiments.trial import TrialSpec, run_trial
+from pliant.experiments.suites import draw_trial, suite_def
+from pliant.experiments.trial import TrialSpec, build_world, run_trial
 from pliant.sim.mechanisms import cupboard_door, drawer
-from pliant.sim.stance import Placement
+from pliant.sim.stance import PATH_ARM_CLEARANCE_M, Placement
 
 
 @pytest.mark.parametrize(
@@ -52,3 +54,23 @@ def test_without_then_close_there_is_no_closing() -> None:
     result = run_trial(spec)
     assert result.outcome == "opened" and result.closing is None
     assert result.summary()["closing"] is None
+
+
+def test_a_wall_flap_whose_start_kept_the_wrist_near_its_cabinet_now_closes() -> None:
+    """``smoke`` ``flap-0014`` (horizontal hinge at the top, 33 N catch): its first stance put
+    the wrist 2.6 cm from the cabinet in the start pose, and the closing ended there, on the
+    arm damper's 2 cm, 4.3° open. The stance search now keeps the arm 3 cm off the furniture
+    at the start too (:data:`pliant.sim.stance.PATH_ARM_CLEARANCE_M`): no furniture in the
+    arm's proximity at the start, and the closing ends on the end stop."""
+    trial = draw_trial(suite_def("smoke").seed, 14)
+    assert trial.name == "flap-0014"
+    spec = dataclasses.replace(trial.spec, then_close=True)
+    world = build_world(spec)
+    near = world.measure().arm_proximity.distance_m
+    assert near.size == 0 or near.min() >= PATH_ARM_CLEARANCE_M
+    result = run_trial(spec, world)
+    assert result.outcome == "opened", result.reason
+    closing = result.closing
+    assert closing is not None and closing["closed"], closing
+    assert closing["reason"].startswith("end stop")
+    assert closing["peak_force_n"] < SUPERVISOR.force_limit_n
