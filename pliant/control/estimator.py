@@ -73,8 +73,7 @@ _NO_FORCE = np.zeros(3)  # the compiled step's force when the caller gives none
 _NO_FORCE.setflags(write=False)
 
 # The bits of tick_kernels.estimator_step's result (there as UPDATED, GREW, TRUSTED,
-# JUDGED_GREW; here
-# without importing numba).
+# JUDGED_GREW; here without importing numba).
 _UPDATED, _GREW, _TRUSTED, _JUDGED_GREW = 1, 2, 4, 8
 
 #: Speed below which the paper variant cannot normalise ``ṗ_filt`` and holds ``d`` [m/s]: far
@@ -391,9 +390,8 @@ class DirectionEstimator:
             else None
         )
         self._inv_tau = 1.0 / params.coherence_time_s
-        # -1: no check (π); otherwise the cosine the rule's window and the SMA must reach
-        angle = params.coherent_max_angle_rad
-        self._cos_max_angle = -1.0 if angle == math.pi else math.cos(angle)
+        # the cosine the rule's window and the SMA must reach; -1 (π): no check
+        self._cos_max_angle = math.cos(params.coherent_max_angle_rad)
         self._kernels = self._sma._kernels
         self._deadzone_sq = params.deadzone_m_s**2
         self._min_speed_sq = params.min_speed_m_s**2

@@ -289,9 +289,7 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
         "beyond_force_limit": beyond_force_limit(records, conditions=conditions),
         "failures": [],
     }
-    unlatched = {
-        record["trial"] for chosen in records.values() for record in chosen if not _latched(record)
-    }
+    unlatched = {trial for trial, found in conditions.items() if found["breakaway_force_n"] is None}
     for name, chosen in records.items():
         stats = _stats(chosen, len(trials))
         stats["unlatched"] = _stats(
@@ -321,12 +319,6 @@ def summarize_bench(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
     plot_success(summary, out / SUCCESS_PNG)
     plot_f_perp(records, out / F_PERP_PNG)
     return journal.json_ready(summary)
-
-
-def _latched(record: Mapping[str, Any]) -> bool:
-    """Whether the mechanism of ``record`` has a latch that holds it (break-away force > 0)."""
-    latch = record["spec"]["mechanism"].get("latch")
-    return bool(latch) and float(latch["breakaway_force_n"]) > 0.0
 
 
 def redraw_shares(
